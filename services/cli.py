@@ -1,0 +1,213 @@
+"""The ``imitate`` command: one console script over every service (DESIGN.md §4).
+
+This is the one module that knows all five services; it only parses flags and calls functions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import json
+import logging
+import sys
+import threading
+from pathlib import Path
+
+import zenoh
+
+from services.registry import available_services, service_main
+from shared.rerun_log import RerunSink
+from shared.runtime import stop_on_signals
+from shared.session import DEFAULT_ROUTER
+
+BENCHMARKS = ("schema", "robot", "vision", "library")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``imitate`` with ``argv`` (the process arguments when None); return the exit code."""
+    args_in = sys.argv[1:] if argv is None else argv
+    if args_in[:1] == ["serve"] and len(args_in) >= 2 and not args_in[1].startswith("-"):
+        return _serve(args_in[1], args_in[2:])
+    parser = build_parser()
+    args = parser.parse_args(args_in)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    code: int = args.func(args)
+    return code
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the parser of every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="imitate",
+        description="Robot imitation with a body schema and a body percept, over Zenoh.",
+    )
+    sub = parser.add_subparsers(title="commands", metavar="COMMAND")
+    _add_up(sub)
+    serve = sub.add_parser(
+        "serve",
+        help="run one service (what a compose container runs)",
+        description="Run one service; `imitate serve NAME --help` lists its flags.",
+    )
+    serve.add_argument("name", choices=available_services(), help="the service")
+    serve.add_argument("service_args", nargs=argparse.REMAINDER, help="the service's flags")
+    serve.set_defaults(func=lambda a: _serve(a.name, a.service_args))
+    _add_query(sub)
+    _add_bench(sub)
+    for module in ("services.robot.commands", "services.library.commands"):
+        if importlib.util.find_spec(module) is not None:
+            importlib.import_module(module).add_commands(sub)
+    return parser
+
+
+def _serve(name: str, service_args: list[str]) -> int:
+    try:
+        entry = service_main(name)
+    except KeyError as exc:
+        print(f"imitate serve: {exc.args[0]}", file=sys.stderr)
+        return 2
+    return entry(service_args)
+
+
+def _add_up(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    up = sub.add_parser(
+        "up",
+        help="the whole system on one machine: embedded router and every service",
+        description="Start an embedded Zenoh router and every available service as its own "
+        f"process ({', '.join(available_services()) or 'none yet'}); Ctrl-C stops them all.",
+    )
+    up.add_argument(
+        "--listen",
+        "-l",
+        action="append",
+        metavar="ENDPOINT",
+        help=f"where the embedded router listens (default {DEFAULT_ROUTER})",
+    )
+    up.add_argument(
+        "--connect",
+        "-e",
+        action="append",
+        metavar="ENDPOINT",
+        help="join this router instead of embedding one",
+    )
+    up.add_argument(
+        "--robot", default="sim", help="robot link: sim (default), /dev/ttyUSB0, socket://host:8101"
+    )
+    up.add_argument(
+        "--rerun",
+        default="off",
+        type=RerunSink.parse,
+        help="off | save:DIR | connect[:URL] | serve (default off)",
+    )
+    up.add_argument("--data-dir", type=Path, help="folder of the library's database")
+    up.add_argument("--arm", type=Path, help="arm description (project TOML or URDF)")
+    up.add_argument("--services", help="comma-separated subset of services to start")
+    up.add_argument("--duration-secs", type=float, help="stop after this long")
+    up.set_defaults(func=_run_up)
+
+
+def _run_up(args: argparse.Namespace) -> int:
+    from services.supervisor import UpConfig, run_up  # noqa: PLC0415 - keeps --help fast
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s up %(levelname)s %(message)s")
+    cfg = UpConfig(
+        listen=args.listen or [DEFAULT_ROUTER],
+        connect=args.connect or [],
+        robot=args.robot,
+        rerun=str(args.rerun),
+        data_dir=args.data_dir,
+        arm=args.arm,
+        services=[s for s in (args.services or "").split(",") if s],
+    )
+
+    def ready(names: list[str]) -> None:
+        where = ", ".join(cfg.endpoints)
+        print(f"imitate up: ready: {', '.join(names)} (router {where})", flush=True)
+
+    stop = threading.Event()
+    with stop_on_signals(stop):
+        return run_up(cfg, stop=stop, on_ready=ready, duration_secs=args.duration_secs)
+
+
+def _add_query(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    query = sub.add_parser(
+        "query",
+        help="query any key and print the JSON reply",
+        description="Query KEY with an optional JSON payload; print each reply as JSON. "
+        "Exit code 1 on an error reply or no reply.",
+    )
+    query.add_argument("key", help="key expression, e.g. schema/info or health/robot")
+    query.add_argument("payload", nargs="?", help="JSON request, e.g. '{\"joints\": [0,0,0,0,0]}'")
+    query.add_argument(
+        "--connect",
+        "-e",
+        action="append",
+        metavar="ENDPOINT",
+        help=f"router to query through (default {DEFAULT_ROUTER})",
+    )
+    query.add_argument("--timeout-secs", type=float, default=5.0, help="reply timeout (5 s)")
+    query.set_defaults(func=_run_query)
+
+
+def _run_query(args: argparse.Namespace) -> int:
+    from services.query import query  # noqa: PLC0415
+
+    try:
+        outcome = query(
+            args.key,
+            args.payload,
+            connect=args.connect or [DEFAULT_ROUTER],
+            timeout_secs=args.timeout_secs,
+        )
+    except ValueError as exc:
+        print(f"imitate query: the payload is not JSON: {exc}", file=sys.stderr)
+        return 1
+    except zenoh.ZError as exc:
+        print(
+            f"imitate query: no router at {args.connect or DEFAULT_ROUTER}: {exc}", file=sys.stderr
+        )
+        return 1
+    for text in outcome.replies:
+        print(text)
+    for text in outcome.errors:
+        print(text, file=sys.stderr)
+    if not outcome.replies and not outcome.errors:
+        print(f"imitate query: no reply on {args.key}: is its service running?", file=sys.stderr)
+    return 0 if outcome.ok else 1
+
+
+def _add_bench(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    bench = sub.add_parser(
+        "bench",
+        help="benchmarks, each side by side with its anchor",
+        description="Run the benchmarks of one service, or all, and print the measurements.",
+    )
+    bench.add_argument("name", nargs="?", choices=BENCHMARKS, help="one benchmark (default all)")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke run")
+    bench.set_defaults(func=_run_bench)
+
+
+def _run_bench(args: argparse.Namespace) -> int:
+    names = [args.name] if args.name else list(BENCHMARKS)
+    results: dict[str, object] = {}
+    for name in names:
+        if importlib.util.find_spec(f"services.{name}.bench") is None:
+            print(f"imitate bench: {name} has no benchmark yet", file=sys.stderr)
+            if args.name:
+                return 1
+            continue
+        results[name] = importlib.import_module(f"services.{name}.bench").run(quick=args.quick)
+    if args.json:
+        print(json.dumps(results if len(names) > 1 else results.get(names[0], {}), indent=2))
+    else:
+        for name, result in results.items():
+            print(f"== {name}")
+            print(json.dumps(result, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

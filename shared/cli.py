@@ -1,0 +1,102 @@
+"""The flags every service shares, and the glue from flags to typed configuration.
+
+``--connect/-e``, ``--listen/-l``, ``--mode``, ``--config``, ``--multicast-scouting`` (and its
+explicit default ``--no-multicast-scouting``), ``--cfg KEY:VALUE``, ``--rerun``, ``--duration-secs``
+and ``--log-level``. Rerun's own ``script_add_args`` is not used: its ``--connect`` would clash with
+Zenoh's, and the robot laptop does not install rerun-sdk; ``--rerun`` takes the same sinks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from typing import TypeVar
+
+from shared.config import load_config, parse_overrides
+from shared.rerun_log import RerunSink
+from shared.session import DEFAULT_ROUTER, ZenohConfig
+
+C = TypeVar("C")
+
+
+def add_common_args(parser: argparse.ArgumentParser) -> None:
+    """Add the shared Zenoh, configuration, Rerun and run-bound flags to ``parser``."""
+    zenoh_group = parser.add_argument_group("zenoh")
+    zenoh_group.add_argument(
+        "--connect",
+        "-e",
+        action="append",
+        metavar="ENDPOINT",
+        help=f"router or peer to connect to, repeatable (default {DEFAULT_ROUTER})",
+    )
+    zenoh_group.add_argument(
+        "--listen", "-l", action="append", metavar="ENDPOINT", help="endpoint to listen on"
+    )
+    zenoh_group.add_argument(
+        "--mode", choices=("client", "peer", "router"), default="client", help="Zenoh mode"
+    )
+    scouting = zenoh_group.add_mutually_exclusive_group()
+    scouting.add_argument(
+        "--multicast-scouting",
+        dest="multicast_scouting",
+        action="store_true",
+        help="find peers by multicast (off by default)",
+    )
+    scouting.add_argument(
+        "--no-multicast-scouting", dest="multicast_scouting", action="store_false"
+    )
+    parser.set_defaults(multicast_scouting=False)
+    zenoh_group.add_argument(
+        "--connect-timeout-secs",
+        type=float,
+        default=-1.0,
+        help="how long to wait for the router at start; negative waits for ever (default)",
+    )
+    conf = parser.add_argument_group("configuration")
+    conf.add_argument("--config", metavar="FILE", help="TOML file of the service's settings")
+    conf.add_argument(
+        "--cfg",
+        action="append",
+        metavar="KEY:VALUE",
+        help="one setting, repeatable; overrides the file and IMITATE_* environment variables",
+    )
+    conf.add_argument(
+        "--rerun",
+        default="off",
+        type=RerunSink.parse,
+        metavar="SINK",
+        help="off | save:PATH | connect[:URL] | serve (default off)",
+    )
+    conf.add_argument(
+        "--duration-secs", type=float, default=None, help="stop after this long (default: never)"
+    )
+    conf.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
+
+
+def zenoh_config(args: argparse.Namespace) -> ZenohConfig:
+    """Return the Zenoh configuration the shared flags ask for."""
+    return ZenohConfig(
+        mode=args.mode,
+        connect=list(args.connect or ([] if args.mode == "router" else [DEFAULT_ROUTER])),
+        listen=list(args.listen or []),
+        multicast_scouting=args.multicast_scouting,
+        connect_timeout_secs=args.connect_timeout_secs,
+    )
+
+
+def service_config(cls: type[C], args: argparse.Namespace, *, service: str) -> C:
+    """Load ``cls`` from ``--config``, ``IMITATE_<SERVICE>_*`` variables and ``--cfg`` flags."""
+    return load_config(
+        cls,
+        toml_path=args.config,
+        env_prefix=f"IMITATE_{service.upper()}_",
+        overrides=parse_overrides(args.cfg),
+    )
+
+
+def setup_logging(level: str, *, service: str) -> None:
+    """Log to stderr with the service name on every line."""
+    logging.basicConfig(
+        level=getattr(logging, level.upper(), logging.INFO),
+        format=f"%(asctime)s {service} %(levelname)s %(name)s: %(message)s",
+    )

@@ -1,0 +1,51 @@
+"""Zenoh key expressions of the contract (DESIGN.md §3), the only place they are spelt out.
+
+Every service takes its keys as arguments whose defaults come from here, so a deployment can
+prefix or rename them without touching service code.
+"""
+
+from __future__ import annotations
+
+SCHEMA_FK = "schema/fk"
+SCHEMA_IK = "schema/ik"
+SCHEMA_PATH = "schema/path"
+SCHEMA_INFO = "schema/info"
+
+LIBRARY_CLASSIFY = "library/classify"
+LIBRARY_LEARN = "library/learn"
+LIBRARY_TEMPLATES = "library/templates"
+LIBRARY_EVENTS = "library/events"
+
+ACTIONS_PLAN = "actions/plan"
+ACTIONS_LEARN = "actions/learn"
+ACTIONS_EXECUTE = "actions/execute"
+ACTIONS_STATUS = "actions/status"
+
+PERCEPT_MARKERS = "percept/markers"
+PERCEPT_DEMONSTRATOR = "percept/demonstrator"
+PERCEPT_TARGET = "percept/target"
+PERCEPT_OBJECTS = "percept/objects"
+PERCEPT_STATE = "percept/state"
+
+ROBOT_STATE = "robot/state"
+ROBOT_CMD_ARM = "robot/cmd/arm"
+ROBOT_CMD_GRIPPER = "robot/cmd/gripper"
+ROBOT_CMD_BASE = "robot/cmd/base"
+ROBOT_CMD_STOP = "robot/cmd/stop"
+
+HEALTH_PREFIX = "health"
+HEALTH_ALL = "health/*"
+
+SERVICE_NAMES = ("vision", "schema", "library", "planner", "robot")
+
+
+def health(service: str) -> str:
+    """Return the liveliness token and queryable key of one service, e.g. ``health/schema``."""
+    if not service or "/" in service or "*" in service:
+        raise ValueError(f"service name must be one plain chunk, got {service!r}")
+    return f"{HEALTH_PREFIX}/{service}"
+
+
+def library_template(label: str) -> str:
+    """Return the key of one template, ``library/templates/<label>``."""
+    return f"{LIBRARY_TEMPLATES}/{label}"

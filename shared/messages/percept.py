@@ -1,0 +1,79 @@
+"""Publications of the body percept: ``percept/markers``, ``demonstrator``, ``target``, ``objects``.
+
+Pixels are image coordinates (u right, v down) of the frame the percept came from.
+"""
+
+from __future__ import annotations
+
+from shared.messages.common import Message, Stamped, StateValue
+
+
+class Marker(Message):
+    """One coloured marker as seen in one frame."""
+
+    name: str
+    u_px: float
+    v_px: float
+    area_px: float
+    #: 1 when seen this frame; decays while the track coasts through an occlusion.
+    confidence: float
+    visible: bool
+
+
+class Markers(Stamped):
+    """``percept/markers``: every marker track in one frame."""
+
+    width_px: int
+    height_px: int
+    markers: list[Marker]
+
+
+class DemonstratorJoint(Message):
+    """One joint of the demonstrator's body (head, neck, shoulder, elbow, wrist)."""
+
+    name: str
+    u_px: float
+    v_px: float
+    confidence: float
+
+
+class Demonstrator(Stamped):
+    """``percept/demonstrator``: the demonstrator's body in one frame."""
+
+    joints: list[DemonstratorJoint]
+    #: ``left`` or ``right``: the demonstrator's arm that carries the markers.
+    arm_side: str
+
+
+class Target(Stamped):
+    """``percept/target``: where the robot's tool should be, after correspondence."""
+
+    #: ``[x, y, z, roll, pitch, yaw]``, metres and radians, frame=arm base.
+    pose: list[float]
+    confidence: float
+
+
+class ObjectPercept(Message):
+    """One coloured object (e.g. the fridge handle, the cylinder)."""
+
+    name: str
+    u_px: float
+    v_px: float
+    area_px: float
+    #: Bearing from the camera axis, positive to the left, radians.
+    bearing_rad: float
+    #: From the known object size; null where it cannot be estimated.
+    distance_m: float | None
+    visible: bool
+
+
+class Objects(Stamped):
+    """``percept/objects``: the objects in one frame."""
+
+    objects: list[ObjectPercept]
+
+
+class StateSnapshot(Stamped):
+    """``percept/state``: an abstract snapshot of the environment (stage 3)."""
+
+    state: dict[str, StateValue]

@@ -1,0 +1,99 @@
+"""Messages of the robot service: ``robot/state`` and the ``robot/cmd/*`` queryables.
+
+Every command reply says what was actually commanded after clamping to the robot's limits.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import msgspec
+
+from shared.messages.common import Finite, Message, Request, Stamped
+
+ArmJoints = Annotated[list[Finite], msgspec.Meta(min_length=5, max_length=5)]
+
+
+class RobotState(Stamped):
+    """``robot/state``, published at 10 Hz or more."""
+
+    connected: bool
+    #: Arm joints 1-5, radians (base yaw, shoulder, elbow, wrist roll, wrist pitch).
+    joints_rad: list[float]
+    #: Per joint 1-6: moving now.
+    joints_moving: list[bool]
+    #: Arm gripper fingers: 0 closed .. 1 open.
+    gripper_open: float
+    #: ``open``, ``closed``, ``moving`` or ``unknown``.
+    gripper_state: str
+    x_m: float
+    y_m: float
+    theta_rad: float
+    v_mps: float
+    omega_radps: float
+    battery_v: float
+    motors_enabled: bool
+    arm_power: bool
+    #: Unix time of the last packet from the robot, seconds.
+    last_packet_t: float
+
+
+class ArmCommand(Request):
+    """``robot/cmd/arm``: move the five arm joints."""
+
+    #: Target angles, radians, joints 1-5.
+    joints_rad: ArmJoints
+    #: Optional step delay per tick, milliseconds (spec §5.2 ARM_SPEED).
+    step_delay_ms: Annotated[int, msgspec.Meta(ge=1, le=127)] | None = None
+
+
+class ArmCommanded(Message):
+    """What ``robot/cmd/arm`` sent after clamping to the joint limits."""
+
+    joints_rad: list[float]
+    ticks: list[int]
+    clamped: bool
+
+
+class GripperCommand(Request):
+    """``robot/cmd/gripper``: open or close the arm's gripper, or set an opening 0..1."""
+
+    action: Literal["open", "close", "stop"] | None = None
+    opening: Annotated[float, msgspec.Meta(ge=0.0, le=1.0)] | None = None
+
+    def __post_init__(self) -> None:
+        if (self.action is None) == (self.opening is None):
+            raise ValueError("send exactly one of 'action' (open/close/stop) or 'opening' (0..1)")
+
+
+class GripperCommanded(Message):
+    """What ``robot/cmd/gripper`` sent."""
+
+    action: str
+    opening: float
+
+
+class BaseCommand(Request):
+    """``robot/cmd/base``: translational and rotational velocity of the base."""
+
+    v_mps: Finite = 0.0
+    omega_radps: Finite = 0.0
+
+
+class BaseCommanded(Message):
+    """What ``robot/cmd/base`` sent after clamping to the speed limits."""
+
+    v_mps: float
+    omega_radps: float
+    clamped: bool
+
+
+class StopCommand(Request):
+    """``robot/cmd/stop``: emergency stop of base and arm."""
+
+
+class Stopped(Message):
+    """Reply of ``robot/cmd/stop``."""
+
+    stopped: bool
+    t: float

@@ -1,0 +1,114 @@
+"""Messages of the body schema: ``schema/fk``, ``schema/ik``, ``schema/path``, ``schema/info``.
+
+Units: metres and radians; poses are ``[x, y, z, roll, pitch, yaw]`` in the arm-base frame.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import msgspec
+
+from shared.messages.common import Finite, Message, Request
+
+Joints = Annotated[list[Finite], msgspec.Meta(min_length=1, max_length=32)]
+#: ``[x, y, z]`` (position only) or ``[x, y, z, roll, pitch, yaw]``, metres and radians.
+TargetPose = Annotated[list[Finite], msgspec.Meta(min_length=3, max_length=6)]
+
+
+def _check_target(target: list[float], where: str) -> None:
+    if len(target) not in (3, 6):
+        raise ValueError(
+            f"{where} must have 3 values [x, y, z] or 6 [x, y, z, roll, pitch, yaw], "
+            f"got {len(target)}"
+        )
+
+
+class FkRequest(Request):
+    """``schema/fk`` request."""
+
+    #: Joint angles, radians, base to tip.
+    joints: Joints
+
+
+class FkReply(Message):
+    """``schema/fk`` reply."""
+
+    #: Tool pose ``[x, y, z, roll, pitch, yaw]``, metres and radians, frame=arm base.
+    pose: list[float]
+    #: Joint origins base to tip, then the tool point: (n_joints + 1, 3) metres.
+    points: list[list[float]]
+
+
+class IkRequest(Request):
+    """``schema/ik`` request."""
+
+    #: ``[x, y, z]`` or ``[x, y, z, roll, pitch, yaw]``, metres and radians, frame=arm base.
+    target: TargetPose
+    #: Joint angles to start from, radians; the centre of the limits when absent.
+    seed: Joints | None = None
+
+    def __post_init__(self) -> None:
+        _check_target(self.target, "target")
+
+
+class IkReply(Message):
+    """``schema/ik`` reply; an unreachable target is a normal reply with ``reached: false``."""
+
+    joints: list[float]
+    reached: bool
+    position_error_m: float
+    #: The pose the joints give (FK of the solution), checked against the target.
+    pose: list[float]
+    iterations: int
+    #: Orientation error when the target had one, radians.
+    orientation_error_rad: float | None = None
+    #: Why the solver stopped, e.g. ``converged``, ``out_of_reach``, ``max_iterations``.
+    reason: str = ""
+
+
+class PathRequest(Request):
+    """``schema/path`` request: a continuous path tracked by warm-started RMRC."""
+
+    #: (n, 3) or (n, 6) poses, metres and radians, frame=arm base.
+    path: Annotated[list[TargetPose], msgspec.Meta(min_length=1, max_length=20000)]
+    seed: Joints | None = None
+
+    def __post_init__(self) -> None:
+        for i, point in enumerate(self.path):
+            _check_target(point, f"path[{i}]")
+        if len({len(p) for p in self.path}) > 1:
+            raise ValueError("every path point must have the same length (3 or 6)")
+
+
+class PathReply(Message):
+    """``schema/path`` reply: one configuration and one reach flag per path point."""
+
+    joints: list[list[float]]
+    reached: list[bool]
+    max_position_error_m: float
+
+
+class JointInfo(Message):
+    """One joint of the arm description."""
+
+    name: str
+    lower_rad: float
+    upper_rad: float
+
+
+class InfoReply(Message):
+    """``schema/info`` reply: the robot description in use."""
+
+    name: str
+    joints: list[JointInfo]
+    #: Largest distance from the base axis to the tool point, metres.
+    reach_m: float
+    #: ``standard`` or ``modified`` Denavit-Hartenberg.
+    dh_convention: str
+    #: One row per joint: ``{"d_m", "a_m", "alpha_rad", "theta_offset_rad"}``.
+    dh: list[dict[str, float]]
+    #: Tool offset along the last frame ``[x, y, z]``, metres.
+    tool_m: list[float]
+    #: Arm base on the robot ``[x, y, z]``, metres, frame=robot centre.
+    mount_m: list[float]

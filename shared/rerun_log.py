@@ -1,0 +1,88 @@
+"""The Rerun helper: one application and recording id for every process, four sinks.
+
+Rerun is imported only when a recording is opened, so pure modules and the robot laptop (which
+does not install rerun-sdk) never need it. Sinks, as given to ``--rerun``:
+
+- ``off``: no recording (the default of ``imitate serve``).
+- ``save:PATH``: write ``PATH`` when it ends in ``.rrd``, else ``PATH/<process>.rrd``; files of one
+  stack share the recording id, so ``rerun PATH/*.rrd`` shows them as one recording.
+- ``connect`` or ``connect:URL``: stream to a viewer (default ``rerun+http://127.0.0.1:9876/proxy``).
+  The SDK buffers while no viewer listens, so a service never blocks on logging.
+- ``serve``: serve gRPC (and the web viewer) from this process for others to connect to.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import rerun as rr
+
+APPLICATION_ID = "imitate"
+#: Set by ``imitate up`` so that every process it starts logs into the same recording.
+RECORDING_ID_ENV = "IMITATE_RECORDING_ID"
+DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"
+
+
+@dataclass(frozen=True)
+class RerunSink:
+    """A parsed ``--rerun`` value."""
+
+    kind: str
+    target: str = ""
+
+    @classmethod
+    def parse(cls, text: str) -> RerunSink:
+        """Parse ``off``, ``save:PATH``, ``connect[:URL]`` or ``serve``."""
+        kind, _, target = text.partition(":")
+        kind = kind.strip().lower()
+        if kind in ("off", "serve") and not target:
+            return cls(kind)
+        if kind == "save" and target:
+            return cls(kind, target)
+        if kind == "connect":
+            return cls(kind, target or DEFAULT_VIEWER_URL)
+        raise ValueError(f"--rerun takes off, save:PATH, connect[:URL] or serve, got {text!r}")
+
+    def __str__(self) -> str:
+        return f"{self.kind}:{self.target}" if self.target else self.kind
+
+
+def recording_id() -> str:
+    """Return the stack's recording id, making one for this process if none was handed down."""
+    rid = os.environ.get(RECORDING_ID_ENV)
+    if not rid:
+        rid = str(uuid.uuid4())
+        os.environ[RECORDING_ID_ENV] = rid
+    return rid
+
+
+def save_path(sink: RerunSink, process: str) -> Path:
+    """Return the file a ``save`` sink writes for ``process``."""
+    path = Path(sink.target)
+    return path if path.suffix == ".rrd" else path / f"{process}.rrd"
+
+
+def open_recording(sink: RerunSink | str, *, process: str) -> rr.RecordingStream | None:
+    """Open the recording stream of ``process`` for ``sink``; None when the sink is ``off``."""
+    if isinstance(sink, str):
+        sink = RerunSink.parse(sink)
+    if sink.kind == "off":
+        return None
+    import rerun as rr  # noqa: PLC0415 - lazy: rerun is optional for most processes
+
+    stream = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(), make_default=False)
+    if sink.kind == "save":
+        path = save_path(sink, process)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        stream.save(path)
+    elif sink.kind == "connect":
+        stream.connect_grpc(sink.target)
+    else:
+        url = stream.serve_grpc()
+        rr.serve_web_viewer(connect_to=url, open_browser=False)
+    return stream

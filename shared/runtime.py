@@ -1,0 +1,230 @@
+"""The service runtime every service uses: queryables on a bounded worker pool, health, shutdown.
+
+A service declares typed handlers; the runtime decodes each request with the shared codec, runs
+the handler on a bounded pool (so one slow query does not block the others; a full pool answers
+``busy``), encodes the reply, and turns every failure into a ``reply_err``. It holds the
+liveliness token ``health/<service>`` and answers the ``health/<service>`` queryable.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import threading
+import time
+from collections.abc import Callable, Generator
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+import msgspec
+import zenoh
+
+from shared import __version__, keys
+from shared.codec import BUSY, INTERNAL, RequestError, decode, encode
+from shared.messages.common import Empty, Health
+
+log = logging.getLogger(__name__)
+
+Req = TypeVar("Req")
+
+
+@dataclass
+class Counters:
+    """What the health reply reports; updated under the runtime's lock."""
+
+    queries: int = 0
+    errors: int = 0
+    busy: int = 0
+    per_key: dict[str, int] = field(default_factory=dict)
+
+
+class ServiceRuntime:
+    """Queryables, health and shutdown of one service on an open Zenoh session."""
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        service: str,
+        *,
+        workers: int = 4,
+        backlog: int = 16,
+        version: str = __version__,
+    ) -> None:
+        """Prepare the runtime; nothing is declared until :meth:`start`.
+
+        Args:
+            session: an open session, owned (and closed) by the caller.
+            service: the service name, e.g. ``schema``.
+            workers: threads that run handlers.
+            backlog: queries waiting for a worker before new ones are answered ``busy``.
+            version: reported by the health queryable.
+        """
+        self.session = session
+        self.service = service
+        self.version = version
+        self.counters = Counters()
+        self._lock = threading.Lock()
+        self._slots = threading.BoundedSemaphore(workers + backlog)
+        self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix=service)
+        self._workers = workers
+        self._declared: list[Any] = []
+        self._keys: list[str] = []
+        self._started = time.monotonic()
+        self._token: Any = None
+
+    def add_queryable(
+        self,
+        key: str,
+        request_type: type[Req],
+        handler: Callable[[Req], Any],
+        *,
+        inline: bool = False,
+    ) -> None:
+        """Answer ``key`` with ``handler(request)``, its return value encoded as JSON.
+
+        The handler raises :class:`~shared.codec.RequestError` to answer an error; any other
+        exception is answered as ``internal`` and logged, and the service goes on.
+        ``inline`` runs the handler on Zenoh's thread (for trivial, non-blocking handlers).
+        """
+
+        def on_query(query: zenoh.Query) -> None:
+            if inline:
+                self._answer(query, request_type, handler)
+                return
+            if not self._slots.acquire(blocking=False):
+                with query:
+                    self._count(str(query.key_expr), error=True, busy=True)
+                    query.reply_err(
+                        RequestError(BUSY, f"{self.service} is busy, try again").payload()
+                    )
+                return
+            try:
+                self._pool.submit(self._answer_and_release, query, request_type, handler)
+            except RuntimeError:  # the pool is shut down: the service is stopping
+                self._slots.release()
+                with query:
+                    query.reply_err(RequestError(BUSY, f"{self.service} is stopping").payload())
+
+        self._declared.append(self.session.declare_queryable(key, on_query))
+        self._keys.append(key)
+
+    def start(self) -> None:
+        """Declare the health queryable and the liveliness token: the service is up."""
+        health_key = keys.health(self.service)
+        self.add_queryable(health_key, Empty, lambda _req: self.health(), inline=True)
+        self._token = self.session.liveliness().declare_token(keys.health(self.service))
+
+    def health(self) -> Health:
+        """Return the health reply."""
+        with self._lock:
+            return Health(
+                service=self.service,
+                pid=os.getpid(),
+                uptime_secs=time.monotonic() - self._started,
+                version=self.version,
+                queries=self.counters.queries,
+                errors=self.counters.errors,
+                busy=self.counters.busy,
+                workers=self._workers,
+                queryables=list(self._keys),
+            )
+
+    def close(self) -> None:
+        """Undeclare everything and stop the workers; the session stays open for its owner."""
+        if self._token is not None:
+            self._token.undeclare()
+            self._token = None
+        for declared in self._declared:
+            declared.undeclare()
+        self._declared.clear()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def _answer_and_release(
+        self, query: zenoh.Query, request_type: type[Any], handler: Callable[[Any], Any]
+    ) -> None:
+        self._answer(query, request_type, handler, done=self._slots.release)
+
+    def _answer(
+        self,
+        query: zenoh.Query,
+        request_type: type[Any],
+        handler: Callable[[Any], Any],
+        *,
+        done: Callable[[], None] | None = None,
+    ) -> None:
+        key = str(query.key_expr)
+        with query:
+            try:
+                ok, body = True, self._run(query, request_type, handler)
+            except RequestError as exc:
+                ok, body = False, exc.payload()
+            finally:
+                # The worker is free once the answer exists, before the client can ask again.
+                if done is not None:
+                    done()
+            self._count(key, error=not ok)
+            if ok:
+                query.reply(query.key_expr, body, encoding=zenoh.Encoding.APPLICATION_JSON)
+            else:
+                query.reply_err(body, encoding=zenoh.Encoding.APPLICATION_JSON)
+
+    def _run(
+        self, query: zenoh.Query, request_type: type[Any], handler: Callable[[Any], Any]
+    ) -> bytes:
+        try:
+            payload = query.payload.to_bytes() if query.payload is not None else b""
+            return encode(handler(decode(payload, request_type)))
+        except RequestError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - nothing a client sends may stop the service
+            log.exception("%s: handler for %s failed", self.service, query.key_expr)
+            raise RequestError(INTERNAL, f"{type(exc).__name__}: {exc}") from exc
+
+    def _count(self, key: str, *, error: bool, busy: bool = False) -> None:
+        with self._lock:
+            self.counters.queries += 1
+            self.counters.errors += int(error)
+            self.counters.busy += int(busy)
+            self.counters.per_key[key] = self.counters.per_key.get(key, 0) + 1
+
+
+class Publisher:
+    """A typed JSON publisher that stamps ``seq`` itself."""
+
+    def __init__(self, session: zenoh.Session, key: str, *, reliable: bool = False) -> None:
+        """Declare the publisher; ``reliable`` blocks on congestion instead of dropping."""
+        congestion = zenoh.CongestionControl.BLOCK if reliable else zenoh.CongestionControl.DROP
+        self._pub = session.declare_publisher(
+            key, encoding=zenoh.Encoding.APPLICATION_JSON, congestion_control=congestion
+        )
+        self.seq = 0
+
+    def put(self, message: msgspec.Struct) -> None:
+        """Publish ``message``."""
+        self._pub.put(encode(message))
+        self.seq += 1
+
+    def undeclare(self) -> None:
+        """Undeclare the publisher."""
+        self._pub.undeclare()  # type: ignore[no-untyped-call]
+
+
+@contextmanager
+def stop_on_signals(stop: threading.Event) -> Generator[threading.Event, None, None]:
+    """Set ``stop`` on SIGTERM or SIGINT while inside the block (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+
+    def handle(_signum: int, _frame: object) -> None:
+        stop.set()
+
+    previous = {sig: signal.signal(sig, handle) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield stop
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)

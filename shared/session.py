@@ -1,0 +1,80 @@
+"""The Zenoh session factory: router, peer or client; endpoints; no multicast unless asked.
+
+Defaults avoid the known hangs (DESIGN.md §7): multicast scouting is off, so only explicit
+endpoints connect; a client waits for its router (``connect/timeout_ms: -1``) unless given a
+bound, so a compose container may start before zenohd.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import zenoh
+
+DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
+
+Mode = Literal["router", "peer", "client"]
+
+
+@dataclass
+class ZenohConfig:
+    """How a process joins the Zenoh network."""
+
+    # router: accepts connections (the embedded router of `imitate up`); peer: meshes with
+    # others; client: talks only through its router (the services' default: no listening port).
+    mode: Mode = "client"
+    # Endpoints to connect to, e.g. ["tcp/127.0.0.1:7447"].
+    connect: list[str] = field(default_factory=lambda: [DEFAULT_ROUTER])
+    # Endpoints to listen on; empty for a client.
+    listen: list[str] = field(default_factory=list)
+    # Multicast scouting finds peers on the LAN; off so that tests and stacks never meet by chance.
+    multicast_scouting: bool = False
+    # How long a client waits for its router at start, seconds; negative waits for ever.
+    connect_timeout_secs: float = -1.0
+    # Extra settings as JSON5 values, e.g. {"transport/shared_memory/enabled": "false"}.
+    extra: dict[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("router", "peer", "client"):
+            raise ValueError(f"mode must be router, peer or client, got {self.mode!r}")
+        if self.mode == "client" and not self.connect:
+            raise ValueError("a client needs at least one connect endpoint")
+        for endpoint in [*self.connect, *self.listen]:
+            if "/" not in endpoint:
+                raise ValueError(f"endpoint {endpoint!r} lacks a protocol, e.g. tcp/host:7447")
+
+
+def make_config(cfg: ZenohConfig) -> zenoh.Config:
+    """Return a ``zenoh.Config`` for ``cfg``."""
+    conf = zenoh.Config()
+    conf.insert_json5("mode", json.dumps(cfg.mode))
+    conf.insert_json5("connect/endpoints", json.dumps(list(cfg.connect)))
+    if cfg.mode != "client":
+        conf.insert_json5("listen/endpoints", json.dumps(list(cfg.listen)))
+    conf.insert_json5("scouting/multicast/enabled", json.dumps(cfg.multicast_scouting))
+    timeout_ms = -1 if cfg.connect_timeout_secs < 0 else int(cfg.connect_timeout_secs * 1000)
+    if cfg.mode == "client" or cfg.connect:
+        conf.insert_json5("connect/timeout_ms", json.dumps(timeout_ms))
+    for key, value in cfg.extra.items():
+        conf.insert_json5(key, value)
+    return conf
+
+
+def open_session(cfg: ZenohConfig) -> zenoh.Session:
+    """Open a session for ``cfg``; use it as a context manager so that it is always closed."""
+    return zenoh.open(make_config(cfg))
+
+
+def router_config(listen: Sequence[str], *, connect: Sequence[str] = ()) -> ZenohConfig:
+    """Return the configuration of an embedded router listening on ``listen``."""
+    return ZenohConfig(
+        mode="router", listen=list(listen), connect=list(connect), connect_timeout_secs=0
+    )
+
+
+def client_config(connect: Sequence[str], *, timeout_secs: float = -1.0) -> ZenohConfig:
+    """Return the configuration of a client of the router(s) at ``connect``."""
+    return ZenohConfig(mode="client", connect=list(connect), connect_timeout_secs=timeout_secs)

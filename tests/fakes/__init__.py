@@ -1,0 +1,1 @@
+"""Fakes at the lowest seam that still runs real code."""

@@ -1,0 +1,79 @@
+"""Helpers that query a running service over a real Zenoh session."""
+
+from __future__ import annotations
+
+import json
+import threading
+from typing import Any
+
+import zenoh
+
+
+def ask(session: zenoh.Session, key: str, payload: Any = None, *, timeout_secs: float = 5.0) -> Any:
+    """Query ``key`` and return the decoded JSON reply; raise AssertionError on error or none.
+
+    ``payload`` is sent as JSON unless it is ``bytes``, which is sent as it is.
+    """
+    kind, body = ask_raw(session, key, payload, timeout_secs=timeout_secs)
+    assert kind == "ok", f"{key} answered an error: {body}"
+    return body
+
+
+def ask_raw(
+    session: zenoh.Session, key: str, payload: Any = None, *, timeout_secs: float = 5.0
+) -> tuple[str, Any]:
+    """Query ``key`` once; return ("ok", reply) or ("err", error payload), decoded from JSON."""
+    if isinstance(payload, bytes):
+        body = payload
+    else:
+        body = b"" if payload is None else json.dumps(payload).encode()
+    for reply in session.get(key, payload=body, timeout=timeout_secs):
+        if reply.ok is not None:
+            return "ok", json.loads(reply.ok.payload.to_bytes())
+        return "err", json.loads(reply.err.payload.to_bytes())
+    raise AssertionError(f"no reply on {key}")
+
+
+def wait_for_tokens(
+    session: zenoh.Session, names: list[str], *, within_secs: float = 30.0
+) -> set[str]:
+    """Wait until the ``health/<name>`` liveliness token of every service in ``names`` is up.
+
+    Returns the names seen; the caller asserts on them.
+    """
+    seen: set[str] = set()
+    done = threading.Event()
+    lock = threading.Lock()
+
+    def on_sample(sample: zenoh.Sample) -> None:
+        name = str(sample.key_expr).rsplit("/", 1)[-1]
+        with lock:
+            if sample.kind == zenoh.SampleKind.PUT:
+                seen.add(name)
+            else:
+                seen.discard(name)
+            if set(names) <= seen:
+                done.set()
+
+    sub = session.liveliness().declare_subscriber("health/*", on_sample, history=True)
+    try:
+        done.wait(within_secs)
+    finally:
+        sub.undeclare()
+    with lock:
+        return set(seen)
+
+
+def wait_for_token_drop(session: zenoh.Session, name: str, *, within_secs: float = 10.0) -> bool:
+    """Wait until the ``health/<name>`` token disappears; True when it did."""
+    gone = threading.Event()
+
+    def on_sample(sample: zenoh.Sample) -> None:
+        if sample.kind == zenoh.SampleKind.DELETE:
+            gone.set()
+
+    sub = session.liveliness().declare_subscriber(f"health/{name}", on_sample)
+    try:
+        return gone.wait(within_secs)
+    finally:
+        sub.undeclare()

@@ -1,0 +1,65 @@
+"""The strict layers of DESIGN.md §2, checked on the source: who may import whom."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SERVICES = ("vision", "schema", "library", "planner", "robot")
+# Files of a service that may talk to Zenoh, Rerun or the command line; the rest is domain code.
+WIRING = {"node.py", "__main__.py", "commands.py", "bench.py", "rerun_view.py", "demo.py"}
+
+
+def _imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(), filename=str(path))
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+    return names
+
+
+def _python_files(folder: Path) -> list[Path]:
+    return sorted(p for p in folder.rglob("*.py") if "__pycache__" not in p.parts)
+
+
+def test_shared_imports_no_service():
+    for path in _python_files(REPO / "shared"):
+        bad = {n for n in _imports(path) if n == "services" or n.startswith("services.")}
+        assert not bad, f"{path.relative_to(REPO)} imports {bad}"
+
+
+@pytest.mark.parametrize("service", SERVICES)
+def test_services_never_import_each_other(service):
+    folder = REPO / "services" / service
+    for path in _python_files(folder):
+        others = {
+            n for n in _imports(path) if n.startswith("services.") and n.split(".")[1] != service
+        }
+        assert not others, f"{path.relative_to(REPO)} imports another service: {others}"
+
+
+@pytest.mark.parametrize("service", SERVICES)
+def test_domain_code_imports_neither_zenoh_nor_rerun(service):
+    folder = REPO / "services" / service
+    for path in _python_files(folder):
+        if path.name in WIRING:
+            continue
+        heavy = {n for n in _imports(path) if n.split(".")[0] in ("zenoh", "rerun")}
+        assert not heavy, f"{path.relative_to(REPO)} is domain code but imports {heavy}"
+
+
+def test_key_literals_live_in_shared_keys():
+    keys_file = REPO / "shared" / "keys.py"
+    contract = {"schema/fk", "schema/ik", "library/classify", "robot/state", "percept/target"}
+    for path in _python_files(REPO / "services") + _python_files(REPO / "shared"):
+        if path == keys_file:
+            continue
+        text = path.read_text()
+        found = {k for k in contract if f'"{k}"' in text or f"'{k}'" in text}
+        assert not found, f"{path.relative_to(REPO)} spells out keys {found}; use shared.keys"
