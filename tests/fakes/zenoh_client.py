@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import threading
+from collections.abc import Generator
+from contextlib import contextmanager
 from typing import Any
 
 import zenoh
@@ -64,8 +66,9 @@ def wait_for_tokens(
         return set(seen)
 
 
-def wait_for_token_drop(session: zenoh.Session, name: str, *, within_secs: float = 10.0) -> bool:
-    """Wait until the ``health/<name>`` token disappears; True when it did."""
+@contextmanager
+def watch_token_drop(session: zenoh.Session, name: str) -> Generator[threading.Event, None, None]:
+    """Yield an event set when the ``health/<name>`` token disappears while inside the block."""
     gone = threading.Event()
 
     def on_sample(sample: zenoh.Sample) -> None:
@@ -74,6 +77,6 @@ def wait_for_token_drop(session: zenoh.Session, name: str, *, within_secs: float
 
     sub = session.liveliness().declare_subscriber(f"health/{name}", on_sample)
     try:
-        return gone.wait(within_secs)
+        yield gone
     finally:
         sub.undeclare()
