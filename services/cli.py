@@ -56,7 +56,11 @@ def build_parser() -> argparse.ArgumentParser:
     serve.set_defaults(func=lambda a: _serve(a.name, a.service_args))
     _add_query(sub)
     _add_bench(sub)
-    for module in ("services.robot.commands", "services.library.commands"):
+    for module in (
+        "services.robot.commands",
+        "services.library.commands",
+        "services.vision.commands",
+    ):
         if importlib.util.find_spec(module) is not None:
             importlib.import_module(module).add_commands(sub)
     return parser

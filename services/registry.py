@@ -17,7 +17,14 @@ def available_services() -> list[str]:
     """Return the names of the services that can run, in start order (robot first)."""
     order = ("robot", "schema", "library", "planner", "vision")
     assert set(order) == set(keys.SERVICE_NAMES)
-    return [name for name in order if importlib.util.find_spec(f"services.{name}.node") is not None]
+    return [name for name in order if _has_node(name)]
+
+
+def _has_node(name: str) -> bool:
+    # find_spec of a submodule imports its parent, which fails for a package not built yet.
+    if importlib.util.find_spec(f"services.{name}") is None:
+        return False
+    return importlib.util.find_spec(f"services.{name}.node") is not None
 
 
 def service_main(name: str) -> Callable[[list[str] | None], int]:

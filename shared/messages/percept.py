@@ -18,6 +18,10 @@ class Marker(Message):
     #: 1 when seen this frame; decays while the track coasts through an occlusion.
     confidence: float
     visible: bool
+    #: ``tentative``, ``tracked`` or ``coasting`` (seen recently, predicted now).
+    status: str = "tracked"
+    #: Changes only when a lost marker is found again.
+    track_id: int = 0
 
 
 class Markers(Stamped):
@@ -43,6 +47,9 @@ class Demonstrator(Stamped):
     joints: list[DemonstratorJoint]
     #: ``left`` or ``right``: the demonstrator's arm that carries the markers.
     arm_side: str
+    #: Learnt limb lengths, pixels; null until learnt.
+    upper_arm_px: float | None = None
+    forearm_px: float | None = None
 
 
 class Target(Stamped):
@@ -51,6 +58,12 @@ class Target(Stamped):
     #: ``[x, y, z, roll, pitch, yaw]``, metres and radians, frame=arm base.
     pose: list[float]
     confidence: float
+    #: The scale k of eq. 4, metres per pixel.
+    metres_per_pixel: float = 0.0
+    #: True when the wrist mapped outside the reachable workspace and was pulled back into it.
+    clamped: bool = False
+    #: False when the orientation is a fallback (elbow unknown or on the wrist).
+    orientation_valid: bool = True
 
 
 class ObjectPercept(Message):
@@ -65,6 +78,14 @@ class ObjectPercept(Message):
     #: From the known object size; null where it cannot be estimated.
     distance_m: float | None
     visible: bool
+    #: Mean width over the object's rows, pixels.
+    width_px: float = 0.0
+    #: From the optical axis, positive up, radians.
+    elevation_rad: float = 0.0
+    #: Along the optical axis, metres; null without a known width.
+    depth_m: float | None = None
+    #: Position in the camera frame (x right, y down, z forward), metres; null without a width.
+    position_m: list[float] | None = None
 
 
 class Objects(Stamped):

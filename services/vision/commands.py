@@ -1,0 +1,95 @@
+"""``imitate vision track|calibrate|render``: the percept without Zenoh, for scripts and checks."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from services.vision.config import VisionConfig
+
+
+def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``imitate vision ...`` to the ``imitate`` parser."""
+    vision = sub.add_parser(
+        "vision", help="the body percept without Zenoh: track, calibrate, render"
+    )
+    cmds = vision.add_subparsers(title="vision commands", metavar="COMMAND", required=True)
+    track = cmds.add_parser(
+        "track", help="print one JSON line per frame (markers, demonstrator, target, objects)"
+    )
+    track.add_argument("source", help="camera index, video file, image folder, image or URL")
+    track.add_argument("--json", action="store_true", help="JSON lines (the only output format)")
+    track.add_argument("--num-frames", type=int, help="stop after this many frames")
+    track.add_argument("--ranges", type=Path, help="colour ranges from `imitate vision calibrate`")
+    track.set_defaults(func=_track)
+    calib = cmds.add_parser(
+        "calibrate", help="learn the marker colour ranges from a frame and the markers' positions"
+    )
+    calib.add_argument("frame", type=Path, help="an image showing the markers")
+    calib.add_argument("positions", type=Path, help='JSON {"head": [u, v], "wrist": [u, v], ...}')
+    calib.add_argument("--out", type=Path, help="write the ranges here (default: stdout)")
+    calib.set_defaults(func=_calibrate)
+    render = cmds.add_parser("render", help="render a demonstration video and its ground truth")
+    render.add_argument("out", type=Path, help="video file (.mp4 with mp4v, .avi with MJPG)")
+    render.add_argument("--letter", default="a", help="synthetic letter to write (default a)")
+    render.add_argument("--writer", type=int, default=1, help="synthetic writer (default 1)")
+    render.add_argument("--num-frames", type=int, default=90, help="frames (default 90)")
+    render.add_argument("--seed", type=int, default=0, help="scene seed (default 0)")
+    render.set_defaults(func=_render)
+
+
+def _config(ranges: Path | None) -> VisionConfig:
+    cfg = VisionConfig()
+    if ranges is None:
+        return cfg
+    from services.vision.calibrate import apply_ranges, load_ranges  # noqa: PLC0415
+
+    return apply_ranges(cfg, load_ranges(ranges))
+
+
+def _track(args: argparse.Namespace) -> int:
+    from services.vision.pipeline import track  # noqa: PLC0415 - keeps `imitate --help` fast
+    from services.vision.sources import SourceError  # noqa: PLC0415
+
+    source: str | int = int(args.source) if args.source.isdigit() else args.source
+    try:
+        for result in track(source, _config(args.ranges), num_frames=args.num_frames):
+            print(json.dumps(result.to_dict()), flush=True)
+    except SourceError as exc:
+        print(f"imitate vision track: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    from services.vision.calibrate import calibrate_files  # noqa: PLC0415
+
+    try:
+        result = calibrate_files(args.frame, args.positions)
+    except (OSError, ValueError) as exc:
+        print(f"imitate vision calibrate: {exc}", file=sys.stderr)
+        return 1
+    text = json.dumps(result.to_json(), indent=2)
+    if args.out is None:
+        print(text)
+    else:
+        args.out.write_text(text + "\n")
+    return 0
+
+
+def _render(args: argparse.Namespace) -> int:
+    from services.vision.letters import write_letter  # noqa: PLC0415
+    from services.vision.render import RenderConfig, render_video  # noqa: PLC0415
+
+    try:
+        path = tuple(map(tuple, write_letter(args.letter, writer=args.writer)))
+    except KeyError as exc:
+        print(f"imitate vision render: {exc.args[0]}", file=sys.stderr)
+        return 1
+    fourcc = "MJPG" if args.out.suffix == ".avi" else "mp4v"
+    cfg = RenderConfig(num_frames=args.num_frames, seed=args.seed, path=path)
+    render_video(args.out, cfg, fourcc=fourcc)
+    print(f"wrote {args.out} and {args.out}.truth.json")
+    return 0

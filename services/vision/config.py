@@ -1,0 +1,362 @@
+"""Configuration of the body percept: marker colours, detection, tracking, correspondence.
+
+Every field is a plain value in a nested dataclass, so ``shared.config.load_config`` fills it from
+a TOML file, the environment or ``--cfg detector.markers.head.h_lo:20``.
+
+Default HSV ranges (OpenCV units: hue 0..179 is degrees / 2, saturation and value 0..255):
+
+| marker / object | colour  | hue       | saturation | value  |
+|-----------------|---------|-----------|------------|--------|
+| head            | yellow  | 22..36    | >= 120     | >= 80  |
+| neck            | orange  | 8..20     | >= 150     | >= 80  |
+| shoulder        | red     | 170..5    | >= 120     | >= 60  |
+| elbow           | green   | 45..85    | >= 90      | >= 50  |
+| wrist           | blue    | 100..125  | >= 120     | >= 50  |
+| fridge_handle   | magenta | 140..165  | >= 100     | >= 60  |
+| cylinder        | cyan    | 86..98    | >= 120     | >= 60  |
+
+Red wraps through hue 0, written ``h_lo > h_hi``. The saturation floors keep skin (hue 5..20,
+saturation mostly below 140) out of orange and red. Lighting differs between rooms, so
+``services.vision.calibrate`` learns the ranges from one frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+MARKER_NAMES = ("head", "neck", "shoulder", "elbow", "wrist")
+OBJECT_NAMES = ("fridge_handle", "cylinder")
+# Pioneer Arm reach from the base-rotation axis, a1 + a2 + d4 + d6 (spec/pioneer-arcos.md §6.1).
+PIONEER_ARM_REACH_M = 0.4797
+
+
+@dataclass(frozen=True)
+class ColourRange:
+    """An HSV box in OpenCV units; the hue range wraps through 0 when ``h_lo > h_hi``."""
+
+    # Lowest hue, 0..179 (degrees / 2).
+    h_lo: int
+    # Highest hue, 0..179; smaller than h_lo for a range through red (e.g. 170..5).
+    h_hi: int
+    # Lowest saturation, 0..255.
+    s_lo: int = 120
+    # Highest saturation, 0..255.
+    s_hi: int = 255
+    # Lowest value (brightness), 0..255.
+    v_lo: int = 60
+    # Highest value, 0..255.
+    v_hi: int = 255
+
+    def __post_init__(self) -> None:
+        for name in ("h_lo", "h_hi"):
+            if not 0 <= getattr(self, name) <= 179:
+                raise ValueError(
+                    f"{name} must be in 0..179 (OpenCV hue), got {getattr(self, name)}"
+                )
+        for lo, hi in (("s_lo", "s_hi"), ("v_lo", "v_hi")):
+            a, b = getattr(self, lo), getattr(self, hi)
+            if not 0 <= a <= b <= 255:
+                raise ValueError(f"need 0 <= {lo} <= {hi} <= 255, got {a}, {b}")
+
+    @property
+    def wraps(self) -> bool:
+        """True when the hue range passes through 0 (red)."""
+        return self.h_lo > self.h_hi
+
+
+def _rng(h_lo: int, h_hi: int, *, s_lo: int, v_lo: int) -> ColourRange:
+    return ColourRange(h_lo=h_lo, h_hi=h_hi, s_lo=s_lo, v_lo=v_lo)
+
+
+@dataclass(frozen=True)
+class MarkerColours:
+    """The colour of each of the five body markers."""
+
+    # Head marker, yellow.
+    head: ColourRange = field(default_factory=lambda: _rng(22, 36, s_lo=120, v_lo=80))
+    # Neck marker, orange.
+    neck: ColourRange = field(default_factory=lambda: _rng(8, 20, s_lo=150, v_lo=80))
+    # Shoulder marker, red (hue wraps through 0).
+    shoulder: ColourRange = field(default_factory=lambda: _rng(170, 5, s_lo=120, v_lo=60))
+    # Elbow marker, green.
+    elbow: ColourRange = field(default_factory=lambda: _rng(45, 85, s_lo=90, v_lo=50))
+    # Wrist marker, blue.
+    wrist: ColourRange = field(default_factory=lambda: _rng(100, 125, s_lo=120, v_lo=50))
+
+    def items(self) -> list[tuple[str, ColourRange]]:
+        """Return ``(name, range)`` pairs in body order head, neck, shoulder, elbow, wrist."""
+        return [(f.name, getattr(self, f.name)) for f in fields(self)]
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """A coloured object: its colour and, for a distance estimate, its real width."""
+
+    # The object's colour.
+    colour: ColourRange
+    # Real width across the image's horizontal axis, metres; None: no distance estimate.
+    width_m: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.width_m is not None and not self.width_m > 0:
+            raise ValueError(f"width_m must be positive or None, got {self.width_m}")
+
+
+@dataclass(frozen=True)
+class ObjectsConfig:
+    """The coloured objects of the scene (stage 3: actions on objects)."""
+
+    # The fridge-door handle, magenta, a bar about 4 cm wide.
+    fridge_handle: ObjectSpec = field(
+        default_factory=lambda: ObjectSpec(colour=_rng(140, 165, s_lo=100, v_lo=60), width_m=0.04)
+    )
+    # The cylinder to be grasped, cyan, 8 cm across.
+    cylinder: ObjectSpec = field(
+        default_factory=lambda: ObjectSpec(colour=_rng(86, 98, s_lo=120, v_lo=60), width_m=0.08)
+    )
+
+    def items(self) -> list[tuple[str, ObjectSpec]]:
+        """Return ``(name, spec)`` pairs."""
+        return [(f.name, getattr(self, f.name)) for f in fields(self)]
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """Colour segmentation: where to look and which blobs count."""
+
+    # The body markers' colours.
+    markers: MarkerColours = field(default_factory=MarkerColours)
+    # The objects' colours and sizes.
+    objects: ObjectsConfig = field(default_factory=ObjectsConfig)
+    # Downscale factor of the coarse search; blobs are then refined at full resolution.
+    coarse_scale: int = 2
+    # Smallest marker blob, full-resolution pixels (a 5 cm ball at 3 m is about 100).
+    min_marker_area_px: float = 12.0
+    # Largest marker blob, pixels: bigger regions (a red shirt) are not markers.
+    max_marker_area_px: float = 4000.0
+    # Smallest object blob, pixels.
+    min_object_area_px: float = 20.0
+    # Largest object blob, pixels.
+    max_object_area_px: float = 60000.0
+    # Candidates kept per colour, largest first (the tracker chooses among them).
+    max_candidates: int = 4
+    # Margin around a coarse blob for the full-resolution refinement, pixels.
+    refine_margin_px: int = 4
+    # Side of the square opening kernel that removes speckle, pixels (0 or 1: no opening).
+    open_kernel_px: int = 3
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.coarse_scale <= 8:
+            raise ValueError(f"coarse_scale must be 1..8, got {self.coarse_scale}")
+        if not 0 < self.min_marker_area_px < self.max_marker_area_px:
+            raise ValueError("need 0 < min_marker_area_px < max_marker_area_px")
+        if not 0 < self.min_object_area_px < self.max_object_area_px:
+            raise ValueError("need 0 < min_object_area_px < max_object_area_px")
+        if self.max_candidates < 1 or self.refine_margin_px < 1 or self.open_kernel_px < 0:
+            raise ValueError("max_candidates >= 1, refine_margin_px >= 1, open_kernel_px >= 0")
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """One constant-velocity Kalman track per marker, with gating and a body model."""
+
+    # Standard deviation of a centroid measurement, pixels.
+    measurement_sigma_px: float = 0.7
+    # White-acceleration noise of the constant-velocity model, pixels / s^2 (a writing hand
+    # turns within a few frames, so this is high and the filter follows its measurements).
+    acceleration_sigma_px_s2: float = 4000.0
+    # Initial velocity uncertainty of a new track, pixels / s.
+    initial_speed_sigma_px_s: float = 300.0
+    # Gate: squared Mahalanobis distance (2 dof, 9.21 = 99 %) a measurement may have.
+    gate_chi2: float = 9.21
+    # A measurement this close to the prediction always passes the gate, pixels: a hand can
+    # move this far between frames; blobs that break the body model are rejected anyway.
+    min_gate_px: float = 40.0
+    # Hits in a row before a new track counts as tracked.
+    confirm_hits: int = 2
+    # Frames a track coasts on its prediction before it is marked missing.
+    max_coast_frames: int = 15
+    # Confidence multiplied by this for each frame without a measurement.
+    confidence_decay: float = 0.85
+    # Velocity multiplied by this for each frame without a measurement: a hidden hand is more
+    # likely to have slowed or turned than to go on in a straight line.
+    coast_velocity_decay: float = 0.7
+    # Frame interval assumed when frames carry no timestamps, seconds.
+    nominal_dt_secs: float = 1.0 / 30.0
+    # Frames of limb lengths collected before the body model judges blobs.
+    body_warmup_frames: int = 5
+    # A limb may look shorter (foreshortening) down to this share of its learnt length.
+    min_limb_ratio: float = 0.55
+    # A limb may look longer than its learnt length up to this factor.
+    max_limb_ratio: float = 1.35
+    # Rate at which learnt limb lengths follow consistent observations (0..1).
+    limb_learning_rate: float = 0.05
+    # Place an occluded elbow where the learnt upper arm and forearm put it.
+    infer_occluded_elbow: bool = True
+
+    def __post_init__(self) -> None:
+        positive = ("measurement_sigma_px", "acceleration_sigma_px_s2", "initial_speed_sigma_px_s")
+        if any(getattr(self, name) <= 0 for name in positive) or self.nominal_dt_secs <= 0:
+            raise ValueError(f"{', '.join(positive)} and nominal_dt_secs must be positive")
+        if self.gate_chi2 <= 0 or self.min_gate_px < 0:
+            raise ValueError("gate_chi2 must be positive and min_gate_px not negative")
+        if self.confirm_hits < 1 or self.max_coast_frames < 0 or self.body_warmup_frames < 1:
+            raise ValueError("confirm_hits >= 1, max_coast_frames >= 0, body_warmup_frames >= 1")
+        if not 0 < self.confidence_decay < 1 or not 0 < self.limb_learning_rate <= 1:
+            raise ValueError("confidence_decay must be in (0, 1), limb_learning_rate in (0, 1]")
+        if not 0 <= self.coast_velocity_decay <= 1:
+            raise ValueError("coast_velocity_decay must be in [0, 1]")
+        if not 0 < self.min_limb_ratio < 1 < self.max_limb_ratio:
+            raise ValueError("need 0 < min_limb_ratio < 1 < max_limb_ratio")
+
+
+@dataclass(frozen=True)
+class CorrespondenceConfig:
+    """Paper eq. 4-10: image (u, v) to the arm's (y, z) plane, then into the workspace."""
+
+    # Metres per pixel (k of eq. 4); None: from the demonstrator's arm length and the reach.
+    metres_per_pixel: float | None = None
+    # Robot reach from the workspace centre, metres (the node sets it from schema/info).
+    reach_m: float = PIONEER_ARM_REACH_M
+    # Centre of the reachable sphere in the arm frame (x, y, z), metres.
+    reach_centre_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # The fixed x of the movement plane, metres, frame=arm base.
+    plane_x_m: float = 0.2
+    # Where the demonstrator's shoulder lands in the plane (y, z), metres, frame=arm base.
+    shoulder_yz_m: tuple[float, float] = (0.0, 0.0)
+    # Share of the in-plane reach the demonstrator's stretched arm maps to (automatic k).
+    fit_fraction: float = 0.9
+    # Targets farther than this share of the in-plane reach are pulled back onto it.
+    clamp_fraction: float = 0.97
+    # Mirror effect: the demonstrator's left arm drives the robot's right side (eq. 4, -k).
+    mirror: bool = True
+
+    def __post_init__(self) -> None:
+        if self.metres_per_pixel is not None and not self.metres_per_pixel > 0:
+            raise ValueError("metres_per_pixel must be positive or None")
+        if not self.reach_m > 0:
+            raise ValueError(f"reach_m must be positive, got {self.reach_m}")
+        if abs(self.plane_x_m - self.reach_centre_m[0]) >= self.reach_m:
+            raise ValueError("plane_x_m lies outside the reach: the plane misses the workspace")
+        if not 0 < self.fit_fraction <= 1 or not 0 < self.clamp_fraction <= 1:
+            raise ValueError("fit_fraction and clamp_fraction must be in (0, 1]")
+
+    @property
+    def plane_radius_m(self) -> float:
+        """Radius of the reachable disc where the plane x = plane_x_m cuts the sphere, metres."""
+        dx = self.plane_x_m - self.reach_centre_m[0]
+        return math.sqrt(self.reach_m**2 - dx**2)
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """Pinhole model for object bearings and distances."""
+
+    # Horizontal field of view, radians (fx follows from it when fx_px is None).
+    horizontal_fov_rad: float = math.radians(60.0)
+    # Focal length, pixels; None: from the field of view and the frame width.
+    fx_px: float | None = None
+    # Vertical focal length, pixels; None: equal to fx (square pixels).
+    fy_px: float | None = None
+
+    def __post_init__(self) -> None:
+        if not 0 < self.horizontal_fov_rad < math.pi:
+            raise ValueError("horizontal_fov_rad must be in (0, pi)")
+        for name in ("fx_px", "fy_px"):
+            value = getattr(self, name)
+            if value is not None and not value > 0:
+                raise ValueError(f"{name} must be positive or None")
+
+    def focal_px(self, width_px: int) -> tuple[float, float]:
+        """Return ``(fx, fy)`` in pixels for frames ``width_px`` wide."""
+        fx = self.fx_px or (width_px / 2.0) / math.tan(self.horizontal_fov_rad / 2.0)
+        return fx, self.fy_px or fx
+
+
+@dataclass(frozen=True)
+class SourceConfig:
+    """Frame sources: pacing and bounds."""
+
+    # Highest frame rate delivered, frames per second; None: as fast as the source gives.
+    max_fps: float | None = None
+    # Stop after this many frames; None: until the source ends.
+    num_frames: int | None = None
+    # Frame rate assumed for a folder of images (their timestamps), frames per second.
+    folder_fps: float = 30.0
+    # A camera or stream giving this many failed reads in a row is taken as ended.
+    max_read_failures: int = 30
+
+    def __post_init__(self) -> None:
+        if self.max_fps is not None and not self.max_fps > 0:
+            raise ValueError("max_fps must be positive or None")
+        if self.num_frames is not None and self.num_frames < 0:
+            raise ValueError("num_frames must be >= 0 or None")
+        if not self.folder_fps > 0 or self.max_read_failures < 1:
+            raise ValueError("folder_fps must be positive and max_read_failures >= 1")
+
+
+@dataclass(frozen=True)
+class VisionConfig:
+    """Everything the vision service needs."""
+
+    # Colour segmentation.
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
+    # Marker tracking and the demonstrator's body model.
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    # Image to arm frame (paper eq. 4-10).
+    correspondence: CorrespondenceConfig = field(default_factory=CorrespondenceConfig)
+    # Pinhole camera model for objects.
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    # Frame sources.
+    source: SourceConfig = field(default_factory=SourceConfig)
+    # A frame size change is accepted (tracks restart) after this many frames of the new size.
+    resize_after_frames: int = 30
+    # Frames smaller than this on either side are rejected, pixels.
+    min_frame_side_px: int = 32
+
+    def __post_init__(self) -> None:
+        if self.resize_after_frames < 1 or self.min_frame_side_px < 8:
+            raise ValueError("resize_after_frames >= 1 and min_frame_side_px >= 8")
+
+    def with_reach(self, reach_m: float) -> VisionConfig:
+        """Return a copy for an arm of this reach (``schema/info``'s ``reach_m``).
+
+        The movement plane keeps its share of the reach when the new reach would leave it
+        outside (the default plane, 0.2 m, sits at 42 % of the Pioneer Arm's reach).
+        """
+        c = self.correspondence
+        offset = c.plane_x_m - c.reach_centre_m[0]
+        if abs(offset) >= reach_m:
+            offset *= reach_m / c.reach_m
+        plane_x_m = c.reach_centre_m[0] + offset
+        correspondence = replace(c, reach_m=reach_m, plane_x_m=plane_x_m)
+        return replace(self, correspondence=correspondence)
+
+
+@dataclass(frozen=True)
+class VisionServiceConfig:
+    """The vision service: what it watches and how it publishes."""
+
+    # What to watch: "demo" (a rendered demonstration of a synthetic letter, looped), a camera
+    # index ("0"), a video file, a folder of images, or a stream URL.
+    source: str = "demo"
+    # The letter the demo source writes (services.vision.letters.LETTERS) and its writer.
+    demo_letter: str = "a"
+    demo_writer: int = 1
+    # Frames of one demo demonstration (the letter is spread over them).
+    demo_frames: int = 90
+    # Start a finished video, folder or demo again from the first frame.
+    loop: bool = True
+    # Highest frame rate delivered from a file, folder or the demo, frames per second.
+    max_fps: float = 30.0
+    # How long to wait at start for schema/info (the arm's reach), seconds.
+    schema_timeout_secs: float = 2.0
+    # Log the camera image to Rerun every this many frames (markers go every frame).
+    rerun_image_every: int = 3
+    # The percept itself.
+    vision: VisionConfig = field(default_factory=VisionConfig)
+
+    def __post_init__(self) -> None:
+        if not self.max_fps > 0 or self.demo_frames < 10 or self.rerun_image_every < 1:
+            raise ValueError("need max_fps > 0, demo_frames >= 10 and rerun_image_every >= 1")

@@ -1,0 +1,118 @@
+"""The vision service on Zenoh: frames in, ``percept/*`` out, one publication per frame.
+
+The loop is ten lines around the pure ``process_frame``; everything else is wiring: the arm's reach
+from ``schema/info`` at start, the four publishers, and the Rerun view.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from typing import Any
+
+import msgspec
+import zenoh
+
+from services.vision.config import VisionConfig, VisionServiceConfig
+from services.vision.frames import frames
+from services.vision.pipeline import new_state, process_frame
+from shared import keys
+from shared.codec import decode
+from shared.messages import Demonstrator, InfoReply, Markers, Objects, Target
+from shared.rerun_log import RerunSink, open_recording
+from shared.runtime import Publisher, ServiceRuntime
+from shared.service import serve
+from shared.session import ZenohConfig
+
+log = logging.getLogger(__name__)
+
+#: Publication key and message type of each part of ``FrameResult.messages()``.
+PUBLICATIONS: dict[str, tuple[str, type[msgspec.Struct]]] = {
+    "markers": (keys.PERCEPT_MARKERS, Markers),
+    "demonstrator": (keys.PERCEPT_DEMONSTRATOR, Demonstrator),
+    "target": (keys.PERCEPT_TARGET, Target),
+    "objects": (keys.PERCEPT_OBJECTS, Objects),
+}
+
+
+def arm_reach_m(session: zenoh.Session, *, timeout_secs: float) -> float | None:
+    """Ask ``schema/info`` for the arm's reach; None when no schema answers in time."""
+    for reply in session.get(keys.SCHEMA_INFO, timeout=timeout_secs):
+        if reply.ok is not None:
+            return decode(reply.ok.payload.to_bytes(), InfoReply).reach_m
+    return None
+
+
+def run(
+    cfg: VisionServiceConfig,
+    zenoh_cfg: ZenohConfig,
+    *,
+    rerun: RerunSink | str = "off",
+    stop: threading.Event,
+    duration_secs: float | None = None,
+    ready: threading.Event | None = None,
+    num_frames: int | None = None,
+) -> None:
+    """Serve the vision service until ``stop`` (or ``duration_secs``, or ``num_frames`` frames)."""
+
+    def build(session: zenoh.Session, _runtime: ServiceRuntime) -> Any:
+        reach = arm_reach_m(session, timeout_secs=cfg.schema_timeout_secs)
+        vision_cfg = cfg.vision if reach is None else cfg.vision.with_reach(reach)
+        log.info("arm reach %s", f"{reach:.3f} m from schema/info" if reach else "default")
+        publishers = {name: Publisher(session, key) for name, (key, _) in PUBLICATIONS.items()}
+        loop_stop = threading.Event()
+        worker = threading.Thread(
+            target=_loop,
+            args=(cfg, vision_cfg, publishers),
+            kwargs={"stop": loop_stop, "rerun": rerun, "num_frames": num_frames},
+            name="vision-loop",
+            daemon=True,
+        )
+        worker.start()
+
+        def cleanup() -> None:
+            loop_stop.set()
+            worker.join(timeout=2.0)
+            for publisher in publishers.values():
+                publisher.undeclare()
+
+        return cleanup
+
+    serve("vision", zenoh_cfg, build, stop=stop, duration_secs=duration_secs, ready=ready)
+
+
+def _loop(
+    cfg: VisionServiceConfig,
+    vision_cfg: VisionConfig,
+    publishers: dict[str, Publisher],
+    *,
+    stop: threading.Event,
+    rerun: RerunSink | str,
+    num_frames: int | None,
+) -> None:
+    rec = open_recording(rerun, process="vision")
+    view = None
+    if rec is not None:
+        from services.vision.rerun_view import VisionView  # noqa: PLC0415 - rerun is optional
+
+        view = VisionView(rec, image_every=cfg.rerun_image_every)
+    state = new_state(vision_cfg)
+    try:
+        for count, (image, t_secs) in enumerate(frames(cfg, stop), start=1):
+            result = process_frame(image, state, vision_cfg, t_secs=t_secs)
+            publish(result.messages(), publishers)
+            if view is not None:
+                view.log(image, result)
+            if num_frames is not None and count >= num_frames:
+                break
+    except Exception:  # noqa: BLE001 - a broken source must not take the service down
+        log.exception("the frame source failed; vision keeps serving health, publishes nothing")
+
+
+def publish(messages: dict[str, dict[str, Any] | None], publishers: dict[str, Publisher]) -> None:
+    """Validate each payload into its contract type and publish it; None parts are skipped."""
+    for name, payload in messages.items():
+        if payload is None:
+            continue
+        message = msgspec.convert(payload, PUBLICATIONS[name][1])
+        publishers[name].put(message)
