@@ -46,14 +46,20 @@ from shared.messages.robot import (
     Stopped,
 )
 from shared.messages.schema import (
+    ChainInfo,
+    ChainJoint,
+    DhInfo,
+    DhRowInfo,
     FkReply,
     FkRequest,
+    FrameInfo,
     IkReply,
     IkRequest,
     InfoReply,
     JointInfo,
     PathReply,
     PathRequest,
+    TickInfo,
 )
 
 __all__ = [
@@ -65,9 +71,13 @@ __all__ = [
     "BaseCommand",
     "BaseCommanded",
     "Candidate",
+    "ChainInfo",
+    "ChainJoint",
     "ClassifyReply",
     "ClassifyRequest",
     "Demonstrator",
+    "DhInfo",
+    "DhRowInfo",
     "DemonstratorJoint",
     "Empty",
     "ErrorReply",
@@ -75,6 +85,7 @@ __all__ = [
     "ExecuteRequest",
     "FkReply",
     "FkRequest",
+    "FrameInfo",
     "GripperCommand",
     "GripperCommanded",
     "Health",
@@ -103,6 +114,7 @@ __all__ = [
     "Stopped",
     "Target",
     "TemplateInfo",
+    "TickInfo",
     "TemplatesReply",
     "TemplatesRequest",
 ]

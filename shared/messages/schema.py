@@ -87,6 +87,19 @@ class PathReply(Message):
     joints: list[list[float]]
     reached: list[bool]
     max_position_error_m: float
+    #: ``ok``, ``partial`` (some points out of reach) or ``invalid_path``.
+    reason: str = ""
+
+
+class TickInfo(Message):
+    """How a joint's radians map to the arm's 8-bit servo ticks (spec §5.4)."""
+
+    center: float
+    per_90: float
+    #: +1 or -1: the sign flip of joints 1-3 in ARIA's conversion.
+    sign: int
+    min: int
+    max: int
 
 
 class JointInfo(Message):
@@ -95,20 +108,65 @@ class JointInfo(Message):
     name: str
     lower_rad: float
     upper_rad: float
+    ticks: TickInfo | None = None
+
+
+class DhRowInfo(Message):
+    """One row of a Denavit-Hartenberg table."""
+
+    a_m: float
+    alpha_rad: float
+    d_m: float
+    theta_offset_rad: float
+
+
+class DhInfo(Message):
+    """The DH table of an arm described by one (null for URDF arms)."""
+
+    #: ``standard`` or ``modified``.
+    convention: str
+    rows: list[DhRowInfo]
+
+
+class ChainJoint(Message):
+    """One joint of the generic chain every arm is held in."""
+
+    #: Fixed 4x4 transform from the previous joint's frame to this joint's.
+    parent_from_joint: list[list[float]]
+    axis: list[float]
+    offset_rad: float
+
+
+class ChainInfo(Message):
+    """The arm as a chain of fixed transforms and revolute axes."""
+
+    joints: list[ChainJoint]
+    last_from_flange: list[list[float]]
+
+
+class FrameInfo(Message):
+    """A rigid transform: translation in metres, rotation matrix and its roll-pitch-yaw."""
+
+    translation_m: list[float]
+    rotation: list[list[float]]
+    rpy_rad: list[float]
 
 
 class InfoReply(Message):
     """``schema/info`` reply: the robot description in use."""
 
     name: str
+    #: Where the description came from (``builtin:pioneer_arm``, a file path).
+    source: str
+    n_joints: int
     joints: list[JointInfo]
     #: Largest distance from the base axis to the tool point, metres.
     reach_m: float
-    #: ``standard`` or ``modified`` Denavit-Hartenberg.
-    dh_convention: str
-    #: One row per joint: ``{"d_m", "a_m", "alpha_rad", "theta_offset_rad"}``.
-    dh: list[dict[str, float]]
-    #: Tool offset along the last frame ``[x, y, z]``, metres.
-    tool_m: list[float]
-    #: Arm base on the robot ``[x, y, z]``, metres, frame=robot centre.
-    mount_m: list[float]
+    dh: DhInfo | None
+    chain: ChainInfo
+    #: Tool frame in the flange frame.
+    tool: FrameInfo
+    #: Arm base in the robot frame (the mount on the Pioneer).
+    mount: FrameInfo
+    #: How ``pose`` values are to be read.
+    pose_convention: str

@@ -80,3 +80,20 @@ def watch_token_drop(session: zenoh.Session, name: str) -> Generator[threading.E
         yield gone
     finally:
         sub.undeclare()
+
+
+def wait_for_match(publisher: zenoh.Publisher, *, within_secs: float = 10.0) -> bool:
+    """Wait until ``publisher`` has a matching subscriber (its first puts would be dropped)."""
+    matched = threading.Event()
+
+    def on_status(status: zenoh.MatchingStatus) -> None:
+        if status.matching:
+            matched.set()
+
+    listener = publisher.declare_matching_listener(on_status)
+    try:
+        if publisher.matching_status.matching:
+            return True
+        return matched.wait(within_secs)
+    finally:
+        listener.undeclare()

@@ -63,8 +63,9 @@ def test_every_frame_publishes_the_contract_types(router_endpoint, client, lette
             done.set()
 
     subscriber = client.declare_subscriber("percept/**", on_sample)
+    # Looping: publications before the subscription is routed are dropped, as on a live camera.
     cfg = VisionServiceConfig(
-        source=str(letter_video), loop=False, max_fps=200.0, schema_timeout_secs=0.1
+        source=str(letter_video), loop=True, max_fps=200.0, schema_timeout_secs=0.1
     )
     stop, thread = _serve(router_endpoint, cfg, client=client)
     try:
@@ -74,7 +75,8 @@ def test_every_frame_publishes_the_contract_types(router_endpoint, client, lette
         thread.join(5)
         subscriber.undeclare()
     markers = got[keys.PERCEPT_MARKERS]
-    assert [m.seq for m in markers] == list(range(len(markers)))
+    seqs = [m.seq for m in markers]
+    assert seqs == sorted(set(seqs))
     assert all(b.t > a.t for a, b in zip(markers, markers[1:], strict=False))
     assert {m.name for m in markers[-1].markers} == {"head", "neck", "shoulder", "elbow", "wrist"}
     targets = got[keys.PERCEPT_TARGET]

@@ -1,0 +1,96 @@
+"""Immediate imitation: follow ``percept/target`` with the arm, as fast as its link allows.
+
+Each target is solved by RMRC warm-started from the previous solution (small joint motion between
+neighbouring targets), then offered to the latest-target-wins gate; a sender thread releases a
+command whenever the 9600-baud arm link is free and drops stale targets instead of queueing them.
+The transport (a Zenoh query to ``robot/cmd/arm``) is injected, so the logic runs in tests alone.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable, Sequence
+
+from services.schema.config import SchemaConfig
+from services.schema.description import ArmDescription
+from services.schema.ik import IkResult, solve_ik
+from services.schema.stream import LatestTargetGate
+
+log = logging.getLogger(__name__)
+
+SendArm = Callable[[tuple[float, ...]], None]
+
+
+class Follower:
+    """Turns a stream of target poses into rate-limited arm commands."""
+
+    def __init__(
+        self,
+        description: ArmDescription,
+        cfg: SchemaConfig,
+        send: SendArm,
+        *,
+        position_only: bool = True,
+        on_solved: Callable[[Sequence[float], IkResult], None] | None = None,
+    ) -> None:
+        """Follow with ``description``; ``send(joints_rad)`` carries one command to the robot.
+
+        ``position_only`` drops the target's orientation: the 5-DOF arm reaches few of the full
+        poses a human wrist makes, and the hand path is what is imitated.
+        """
+        self.description = description
+        self.cfg = cfg
+        self.gate = LatestTargetGate(description.n_joints, cfg.stream)
+        self.position_only = position_only
+        self._send = send
+        self._on_solved = on_solved
+        self._seed: tuple[float, ...] | None = None
+        self._wake = threading.Condition()
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self.failed_sends = 0
+
+    def offer(self, pose: Sequence[float], t_secs: float | None = None) -> IkResult:
+        """Solve ``pose`` ([x, y, z(, r, p, y)], frame=arm base) and offer it to the gate."""
+        target = list(pose[:3]) if self.position_only else list(pose)
+        result = solve_ik(self.description, target, self._seed, cfg=self.cfg.ik)
+        if self._on_solved is not None:
+            self._on_solved(target, result)
+        if result.reason.startswith("invalid"):
+            return result
+        self._seed = result.joints_rad
+        with self._wake:
+            self.gate.offer(result.joints_rad, time.monotonic() if t_secs is None else t_secs)
+            self._wake.notify()
+        return result
+
+    def start(self) -> None:
+        """Start the sender thread."""
+        self._thread = threading.Thread(target=self._run, name="schema-follow", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop the sender thread."""
+        self._stop.set()
+        with self._wake:
+            self._wake.notify()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            with self._wake:
+                due = self.gate.next_poll_secs()
+                now = time.monotonic()
+                if due is None or due > now:
+                    self._wake.wait(timeout=None if due is None else due - now)
+                    continue
+                command = self.gate.poll(now)
+            if command is not None:
+                try:
+                    self._send(command.joints_rad)
+                except Exception:  # noqa: BLE001 - a robot that is away must not stop following
+                    self.failed_sends += 1
+                    log.debug("robot/cmd/arm failed", exc_info=True)

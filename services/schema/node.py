@@ -1,0 +1,109 @@
+"""The body schema on Zenoh: ``schema/fk|ik|path|info`` and immediate imitation.
+
+Immediate imitation subscribes to ``percept/target`` and sends the arm's solution to
+``robot/cmd/arm`` through the latest-target-wins gate (see ``follow.py``).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import zenoh
+
+from services.schema.config import SchemaConfig
+from services.schema.follow import Follower
+from services.schema.handlers import SchemaHandlers
+from services.schema.ik import IkResult
+from services.schema.loader import load_description
+from shared import keys
+from shared.codec import RequestError, decode, encode
+from shared.messages import (
+    ArmCommand,
+    Empty,
+    FkRequest,
+    IkRequest,
+    PathRequest,
+    Target,
+)
+from shared.rerun_log import RerunSink, open_recording
+from shared.runtime import ServiceRuntime
+from shared.service import serve
+from shared.session import ZenohConfig
+
+log = logging.getLogger(__name__)
+
+
+def run(
+    cfg: SchemaConfig,
+    zenoh_cfg: ZenohConfig,
+    *,
+    follow: bool = True,
+    rerun: RerunSink | str = "off",
+    stop: threading.Event,
+    duration_secs: float | None = None,
+    ready: threading.Event | None = None,
+) -> None:
+    """Serve the body schema until ``stop`` (or ``duration_secs``)."""
+    description = load_description(cfg.arm_path)
+    handlers = SchemaHandlers(description, cfg)
+    rec = open_recording(rerun, process="schema")
+    on_solved = _view(rec, description)
+
+    def build(session: zenoh.Session, runtime: ServiceRuntime) -> Callable[[], None]:
+        runtime.add_queryable(keys.SCHEMA_INFO, Empty, handlers.info, inline=True)
+        runtime.add_queryable(keys.SCHEMA_FK, FkRequest, handlers.fk)
+        runtime.add_queryable(keys.SCHEMA_IK, IkRequest, handlers.ik)
+        runtime.add_queryable(keys.SCHEMA_PATH, PathRequest, handlers.path)
+        if not follow:
+            return lambda: None
+        follower = Follower(description, cfg, _arm_sender(session), on_solved=on_solved)
+        follower.start()
+        subscriber = session.declare_subscriber(
+            keys.PERCEPT_TARGET, lambda sample: _on_target(follower, sample)
+        )
+
+        def cleanup() -> None:
+            subscriber.undeclare()
+            follower.stop()
+
+        return cleanup
+
+    serve("schema", zenoh_cfg, build, stop=stop, duration_secs=duration_secs, ready=ready)
+
+
+def _on_target(follower: Follower, sample: zenoh.Sample) -> None:
+    try:
+        target = decode(sample.payload.to_bytes(), Target)
+    except RequestError as exc:
+        log.warning("ignoring a malformed percept/target: %s", exc.message)
+        return
+    follower.offer(target.pose)
+
+
+def _arm_sender(session: zenoh.Session) -> Callable[[tuple[float, ...]], None]:
+    def send(joints_rad: tuple[float, ...]) -> None:
+        payload = encode(ArmCommand(joints_rad=list(joints_rad)))
+        replies = list(
+            session.get(
+                keys.ROBOT_CMD_ARM,
+                payload=payload,
+                timeout=1.0,
+                congestion_control=zenoh.CongestionControl.BLOCK,
+            )
+        )
+        if not replies or replies[0].ok is None:
+            raise ConnectionError("robot/cmd/arm gave no reply")
+
+    return send
+
+
+def _view(rec: Any, description: Any) -> Callable[[Sequence[float], IkResult], None] | None:
+    if rec is None:
+        return None
+    from services.schema.rerun_view import SchemaView  # noqa: PLC0415 - rerun is optional
+
+    view = SchemaView(rec, description)
+    return lambda target, result: view.log_solution(target, result.joints_rad)
