@@ -51,7 +51,7 @@ class ArmCommanded(Message):
     """What ``robot/cmd/arm`` sent after clamping to the joint limits."""
 
     joints_rad: list[float]
-    ticks: list[int]
+    #: True when a requested joint was outside its limits and was clamped onto them.
     clamped: bool
 
 

@@ -1,0 +1,163 @@
+"""The robot service on Zenoh: ``robot/state`` at 10 Hz or more, and the ``robot/cmd/*`` keys.
+
+The robot is opened in the background with back-off, so the service is up (and says
+``connected: false``) while a serial device is absent; the driver itself reconnects after drops.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+
+import zenoh
+
+from services.robot.config import RobotServiceConfig
+from services.robot.factory import open_robot
+from services.robot.handlers import RobotHandlers
+from services.robot.robot import Robot, RobotObservation
+from shared import keys
+from shared.messages import (
+    ArmCommand,
+    BaseCommand,
+    GripperCommand,
+    RobotState,
+    StopCommand,
+)
+from shared.rerun_log import RerunSink, open_recording
+from shared.runtime import Publisher, ServiceRuntime
+from shared.service import serve
+from shared.session import ZenohConfig
+
+log = logging.getLogger(__name__)
+
+
+def state_message(obs: RobotObservation, seq: int) -> RobotState:
+    """The ``robot/state`` message of one observation."""
+    return RobotState(
+        t=obs.t,
+        seq=seq,
+        connected=obs.connected,
+        joints_rad=list(obs.joints_rad),
+        joints_moving=list(obs.joints_moving),
+        gripper_open=obs.gripper_open_fraction,
+        gripper_state=obs.gripper_state,
+        x_m=obs.x_m,
+        y_m=obs.y_m,
+        theta_rad=obs.theta_rad,
+        v_mps=obs.v_mps,
+        omega_radps=obs.omega_radps,
+        battery_v=obs.battery_v,
+        motors_enabled=obs.motors_enabled,
+        arm_power=obs.arm_power,
+        last_packet_t=obs.t_state or 0.0,
+    )
+
+
+def disconnected_state(seq: int) -> RobotState:
+    """What ``robot/state`` says before the robot was ever reached."""
+    return RobotState(
+        t=time.time(), seq=seq, connected=False, joints_rad=[0.0] * 5, joints_moving=[False] * 6,
+        gripper_open=0.0, gripper_state="unknown", x_m=0.0, y_m=0.0, theta_rad=0.0, v_mps=0.0,
+        omega_radps=0.0, battery_v=0.0, motors_enabled=False, arm_power=False, last_packet_t=0.0,
+    )  # fmt: skip
+
+
+def run(
+    cfg: RobotServiceConfig,
+    zenoh_cfg: ZenohConfig,
+    *,
+    rerun: RerunSink | str = "off",
+    stop: threading.Event,
+    duration_secs: float | None = None,
+    ready: threading.Event | None = None,
+) -> None:
+    """Serve the robot until ``stop`` (or ``duration_secs``); the robot is closed at the end."""
+    handlers = RobotHandlers()
+
+    def build(session: zenoh.Session, runtime: ServiceRuntime) -> Callable[[], None]:
+        runtime.add_queryable(keys.ROBOT_CMD_ARM, ArmCommand, handlers.arm)
+        runtime.add_queryable(keys.ROBOT_CMD_GRIPPER, GripperCommand, handlers.gripper)
+        runtime.add_queryable(keys.ROBOT_CMD_BASE, BaseCommand, handlers.base)
+        runtime.add_queryable(keys.ROBOT_CMD_STOP, StopCommand, handlers.stop, inline=True)
+        publisher = Publisher(session, keys.ROBOT_STATE)
+        halt = threading.Event()
+        threads = [
+            threading.Thread(target=_connect, args=(cfg, handlers, halt), daemon=True),
+            threading.Thread(
+                target=_publish_state,
+                args=(cfg, handlers, publisher),
+                kwargs={"halt": halt, "rerun": rerun},
+                daemon=True,
+            ),
+        ]
+        for thread in threads:
+            thread.start()
+
+        def cleanup() -> None:
+            halt.set()
+            for thread in threads:
+                thread.join(timeout=3.0)
+            robot = handlers.robot
+            handlers.attach(None)
+            if robot is not None:
+                robot.close()
+            publisher.undeclare()
+
+        return cleanup
+
+    serve("robot", zenoh_cfg, build, stop=stop, duration_secs=duration_secs, ready=ready)
+
+
+def _connect(cfg: RobotServiceConfig, handlers: RobotHandlers, halt: threading.Event) -> None:
+    delay = cfg.robot.reconnect_backoff_secs
+    while not halt.is_set():
+        try:
+            robot: Robot = open_robot(cfg.robot)
+        except (ConnectionError, OSError) as exc:
+            log.warning("cannot reach the robot at %s (%s); retrying in %.1f s",
+                        cfg.robot.port_url, exc, delay)  # fmt: skip
+            halt.wait(delay)
+            delay = min(delay * 2, cfg.robot.reconnect_backoff_max_secs)
+            continue
+        if halt.is_set():
+            robot.close()
+            return
+        handlers.attach(robot)
+        log.info("robot connected on %s", cfg.robot.port_url)
+        return
+
+
+def _publish_state(
+    cfg: RobotServiceConfig,
+    handlers: RobotHandlers,
+    publisher: Publisher,
+    *,
+    halt: threading.Event,
+    rerun: RerunSink | str,
+) -> None:
+    rec = open_recording(rerun, process="robot")
+    view = None
+    if rec is not None:
+        from services.robot.rerun_view import RobotView  # noqa: PLC0415 - rerun is optional
+
+        view = RobotView(rec)
+    period = 1.0 / cfg.state_rate_hz
+    next_t = time.monotonic()
+    while not halt.is_set():
+        robot = handlers.robot
+        try:
+            message = (
+                disconnected_state(publisher.seq)
+                if robot is None
+                else state_message(robot.get_observation(), publisher.seq)
+            )
+        except Exception:  # noqa: BLE001 - a driver fault must not stop the state stream
+            log.exception("reading the robot failed")
+            message = disconnected_state(publisher.seq)
+        publisher.put(message)
+        if view is not None:
+            view.log(message)
+        next_t += period
+        halt.wait(max(0.0, next_t - time.monotonic()))

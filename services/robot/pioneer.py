@@ -1,0 +1,49 @@
+"""`PioneerRobot`: the ARCOS driver over a pyserial URL (serial port, socket://, pty, loop://)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol
+
+from services.robot.config import PioneerConfig
+from services.robot.driver import ArcosRobot
+from services.robot.link import Link, SerialLink
+
+
+class Closeable(Protocol):
+    """Anything the robot owns and closes with it (e.g. an embedded simulator)."""
+
+    def close(self) -> None:
+        """Release it."""
+
+
+class PioneerRobot(ArcosRobot):
+    """Pioneer 2-DX + Pioneer Arm over `serial.serial_for_url(url)`."""
+
+    def __init__(
+        self,
+        cfg: PioneerConfig,
+        *,
+        url: str | None = None,
+        owned: Sequence[Closeable] = (),
+    ) -> None:
+        """Configure the driver; nothing is opened until `connect()`.
+
+        Args:
+            cfg: driver configuration; `cfg.port_url` is the link unless `url` is given.
+            url: pyserial URL overriding `cfg.port_url` (e.g. an embedded simulator's).
+            owned: objects closed by `close()` after disconnecting.
+        """
+        super().__init__(cfg, name="pioneer")
+        self.url = url or cfg.port_url
+        self._owned = list(owned)
+
+    def _make_link(self) -> Link:
+        pace = self.cfg.baud / 10 if self.cfg.pace_to_baud else None
+        return SerialLink(self.url, baud=self.cfg.baud, pace_bytes_per_sec=pace)
+
+    def close(self) -> None:
+        """Disconnect, then close what the robot owns (an embedded simulator)."""
+        self.disconnect()
+        while self._owned:
+            self._owned.pop().close()

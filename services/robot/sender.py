@@ -1,0 +1,190 @@
+"""What reaches the wire: actions -> clamped frames on the current link.
+
+The driver's arm and base rules: only joints whose target changed are sent; arm moves wait
+while the servos settle after power-on; STOP cancels queued motion; motion commands arm the
+base command watchdog. Not thread-safe on its own: the driver calls it under its lock.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+from services.robot import commanding as cmds
+from services.robot.arcos import Cmd, command
+from services.robot.config import PioneerConfig
+from services.robot.link import Link
+from services.robot.robot import (
+    Action,
+    ArmCommand,
+    ArmModeCommand,
+    BaseCommand,
+    GripperCommand,
+    HeadingCommand,
+    MoveCommand,
+    StopCommand,
+    WheelsCommand,
+)
+from services.robot.session import SETTLE_MARGIN_SECS, BaseWatchdog
+from services.robot.state import StateTracker
+from services.robot.units import JointCalibration
+
+log = logging.getLogger(__name__)
+
+# After ARM_INIT the firmware ignores arm moves for about 700 ms (spec §5.2); wait a bit longer.
+ARM_INIT_SECS = 0.8
+_ARM_MODES = {
+    "init": ((Cmd.ARM_INIT, None), (Cmd.ARM_STATUS, 2), (Cmd.ARM_INFO, None)),
+    "home": ((Cmd.ARM_HOME, 0xFF),),
+    "park": ((Cmd.ARM_PARK, None),),
+    "power_on": ((Cmd.ARM_POWER, 1),),
+}
+
+
+class ArmUnavailableError(RuntimeError):
+    """The robot reported no Pioneer Arm, so arm and finger commands cannot be sent."""
+
+
+class CommandSender:
+    """Turns actions into frames on the attached link."""
+
+    def __init__(self, cfg: PioneerConfig, tracker: StateTracker) -> None:
+        """Detached until `attach`."""
+        self.cfg = cfg
+        self.tracker = tracker
+        self.watchdog = BaseWatchdog(cfg.watchdog_timeout_secs)
+        self.watchdog_trips = 0
+        self._link: Link | None = None
+        self._sent_ticks: dict[int, int] = {}
+        self._deferred: dict[int, int] = {}
+        self._settled_at = 0.0
+
+    def attach(self, link: Link | None, *, settle_secs: float = 0.0) -> None:
+        """A new link (or None): forget what was sent on the old one."""
+        self._link = link
+        self._sent_ticks.clear()
+        self._deferred.clear()
+        self.watchdog.disarm()
+        self._settled_at = time.monotonic() + settle_secs
+
+    def settled(self, now_secs: float) -> bool:
+        """The arm's servos finished settling after power-on."""
+        return now_secs >= self._settled_at
+
+    def joint_limits_rad(self) -> cmds.Limits:
+        """Configured limits intersected with the ARMINFO tick range."""
+        return cmds.effective_joint_limits(self.cfg, self.tracker.calibration)
+
+    def send(self, action: Action) -> Action:
+        """Clamp, queue, and return what was sent."""
+        if isinstance(action, ArmCommand):
+            return self._arm(action)
+        if isinstance(action, GripperCommand):
+            return self._gripper(action)
+        if isinstance(action, StopCommand):
+            return self._stop(action)
+        if isinstance(action, ArmModeCommand):
+            return self._arm_mode(action)
+        if isinstance(action, BaseCommand | WheelsCommand | HeadingCommand | MoveCommand):
+            sent, frames, moving = cmds.base_frames(action, self.cfg)
+            self.watchdog.command(moving, time.monotonic())
+            self._submit(frames)
+            return sent
+        raise TypeError(f"unknown action {type(action).__name__}; send one of robot.Action")
+
+    def tick(self, now_secs: float) -> None:
+        """Supervisor: run the base watchdog and release arm moves held while settling."""
+        link = self._link
+        if link is None:
+            return
+        if self.watchdog.expired(now_secs):
+            self.watchdog_trips += 1
+            self.watchdog.disarm()
+            link.cancel("base")
+            link.send(command(Cmd.STOP), urgent=True)
+            log.warning(
+                "no base command for %.2f s while moving: stopped", self.watchdog.timeout_secs
+            )
+        arm = self.tracker.arm
+        if self._deferred and self.settled(now_secs) and arm is not None and arm.power:
+            self._submit([cmds.arm_pos(j, t) for j, t in self._deferred.items()])
+            self._deferred.clear()
+
+    def _submit(self, frames: list[cmds.Outgoing]) -> None:
+        link = self._link
+        if link is None:
+            return
+        # Urgent frames go to the front one by one, so submit them last-first to keep order.
+        for o in reversed([o for o in frames if o.urgent]):
+            link.send(o.frame, urgent=True)
+        for o in frames:
+            if not o.urgent:
+                link.send(o.frame, key=o.key)
+
+    def _calibration(self) -> tuple[JointCalibration, ...]:
+        cals = self.tracker.calibration
+        if cals is None:
+            raise ArmUnavailableError(
+                f"the robot reported no Pioneer Arm (ARMINFO: {self.tracker.arm_info}); "
+                "connect the arm controller and send ARM_INIT, or do not send arm commands"
+            )
+        return cals
+
+    def _arm(self, action: ArmCommand) -> ArmCommand:
+        sent, ticks = cmds.clamp_arm(action, self._calibration(), self.joint_limits_rad())
+        self._joints({j + 1: t for j, t in enumerate(ticks)})
+        return sent
+
+    def _joints(self, ticks: dict[int, int]) -> None:
+        """Send only joints whose target changed; hold them while the servos settle."""
+        resend = self.cfg.send_unchanged_joints
+        changed = {j: t for j, t in ticks.items() if resend or self._sent_ticks.get(j) != t}
+        self._sent_ticks.update(changed)
+        if not self.settled(time.monotonic()):
+            self._deferred.update(changed)
+            return
+        self._submit([cmds.arm_pos(j, t) for j, t in changed.items()])
+
+    def _gripper(self, action: GripperCommand) -> GripperCommand:
+        if self.cfg.gripper == "paddle":
+            sent, frames = cmds.gripper_paddles(action)
+            self._submit(frames)
+            return sent
+        self._calibration()
+        info = self.tracker.gripper_info
+        if info is None:
+            raise ArmUnavailableError("ARMINFO has no gripper joint 6")
+        sent_g, ticks = cmds.gripper_fingers(action, info)
+        self._joints({6: ticks})
+        return sent_g
+
+    def _arm_mode(self, action: ArmModeCommand) -> ArmModeCommand:
+        if action.mode not in _ARM_MODES:
+            raise ValueError(f"arm mode must be one of {sorted(_ARM_MODES)}, got {action.mode!r}")
+        self._calibration()
+        if self._link is not None:
+            self._link.cancel("arm")
+        # The firmware moves the joints itself now: what was sent before no longer holds.
+        self._sent_ticks.clear()
+        self._deferred.clear()
+        self._submit([cmds.Outgoing(command(c, v)) for c, v in _ARM_MODES[action.mode]])
+        wait = {"init": ARM_INIT_SECS, "power_on": self.cfg.arm_power_settle_secs}
+        if action.mode in wait and self._link is not None:
+            # The firmware's timer starts when the command reaches it, not when it was queued.
+            self._link.flush(timeout_secs=1.0)
+            until = time.monotonic() + wait[action.mode] + SETTLE_MARGIN_SECS
+            self._settled_at = max(self._settled_at, until)
+        return action
+
+    def _stop(self, action: StopCommand) -> StopCommand:
+        link = self._link
+        if link is not None:
+            link.cancel("base")
+            if action.arm:
+                link.cancel("arm")
+        if action.arm:
+            self._sent_ticks.clear()
+            self._deferred.clear()
+        self.watchdog.disarm()
+        self._submit(cmds.stop(action))
+        return action

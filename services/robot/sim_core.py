@@ -1,0 +1,256 @@
+"""The simulated robot controller: ARCOS session, SIP cycle, watchdog and command dispatch.
+
+`SimPioneer` is transport-free and clock-driven: `receive(body, now_secs)` handles one command
+packet and returns immediate replies; `advance(now_secs)` integrates the physics in fixed steps
+and returns the packets due (SIP every cycle, then ARMpac, ARMINFOpac, GRIPPERpac, CONFIGpac).
+Given a seed and the same command times it produces the same bytes. Checklist: spec §9.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from collections import deque
+
+from services.robot.arcos import Cmd, DecodedCommand, decode_command
+from services.robot.config import RobotParams, SimConfig
+from services.robot.configpac import ConfigPacket
+from services.robot.packets import GripperPacket, ResetNotice, Sip, SonarReading, SyncReply
+from services.robot.sim_arm import ArmSim, ArmTiming, PaddleGripperSim
+from services.robot.sim_base import BaseSim
+from services.robot.sim_world import World, gripper_tip_world_m
+from services.robot.units import JointCalibration, gripper_open_fraction
+
+_BASE_MOTION = frozenset({
+    Cmd.VEL, Cmd.RVEL, Cmd.ROTATE, Cmd.VEL2, Cmd.HEAD, Cmd.DHEAD, Cmd.DCHEAD, Cmd.MOVE,
+})  # fmt: skip
+_BASE_SETTINGS = frozenset({Cmd.SETV, Cmd.SETRV, Cmd.SETA, Cmd.SETRA, Cmd.SETO})
+# The simulated arm's own ticks -> angle convention (Player's, spec §6.2).
+_ARM_SIGNS = (1, -1, -1, -1, -1)
+# Fingers count as closed on an object below this opening fraction.
+GRIP_CLOSED_FRACTION = 0.5
+# Commands kept in the log for tests and benchmarks.
+LOG_LENGTH = 100_000
+
+
+class SimPioneer:
+    """A Pioneer 2-DX with a Pioneer Arm, a paddle gripper and a small world."""
+
+    def __init__(self, cfg: SimConfig, params: RobotParams | None = None) -> None:
+        """Powered up, waiting for SYNC0, at time 0."""
+        self.cfg = cfg
+        self.params = params or RobotParams()
+        self.rng = random.Random(cfg.seed)
+        self.world = World(cfg.world)
+        self.log: deque[tuple[float, DecodedCommand]] = deque(maxlen=LOG_LENGTH)
+        self.now_secs = 0.0
+        self._power_up()
+
+    def _power_up(self) -> None:
+        cfg = self.cfg
+        self.base = BaseSim(cfg, self.params)
+        timing = ArmTiming(
+            cfg.arm_power_settle_secs, cfg.refuse_moves_while_settling, cfg.arm_init_secs
+        )
+        self.arm = ArmSim(cfg.arm_joints, timing, "P2ArmSim1.0")
+        self.paddles = PaddleGripperSim(cfg.paddle_travel_secs, cfg.lift_travel_secs)
+        self._cal = tuple(JointCalibration(cfg.arm_joints[i], _ARM_SIGNS[i]) for i in range(5))
+        self.battery_v = cfg.battery_v + self.rng.uniform(-0.2, 0.2)
+        self._sonar = [int(cfg.sonar_max_range_m * 1000)] * 8
+        self._session_reset()
+
+    def _session_reset(self) -> None:
+        self.is_open = False
+        self.motors_enabled = False
+        self.sonar_on = False
+        self._sync_next = 0
+        self._next_cycle = math.inf
+        self._last_rx = self.now_secs
+        self._sonar_next = 0
+        self._config_pending = False
+        self.arm.status_mode = 0
+        self.paddles.request_mode = 0
+
+    @property
+    def next_cycle_secs(self) -> float:
+        """Simulation time of the next SIP (infinity while no session is open)."""
+        return self._next_cycle
+
+    @property
+    def watchdog_tripped(self) -> bool:
+        """True while the robot holds the base because no packet came for `watchdog_secs`."""
+        return self.is_open and self.now_secs - self._last_rx > self.cfg.watchdog_secs
+
+    def reset(self, now_secs: float) -> bytes:
+        """Controller reset: everything back to power-up; returns the 0xFF notice body."""
+        self.advance(now_secs)
+        pose = (self.base.x_mm, self.base.y_mm, self.base.th_rad)
+        self._power_up()
+        self.base.x_mm, self.base.y_mm, self.base.th_rad = pose
+        return ResetNotice(extended=False).encode()
+
+    def receive(self, body: bytes, now_secs: float) -> list[bytes]:
+        """Handle one command packet body; returns immediate replies (SYNC echoes)."""
+        out = self.advance(now_secs)
+        try:
+            cmd = decode_command(body)
+        except ValueError:
+            return out
+        self.log.append((now_secs, cmd))
+        self._last_rx = now_secs
+        if not self.is_open:
+            return out + self._sync(cmd)
+        self._dispatch(cmd)
+        return out
+
+    def _sync(self, cmd: DecodedCommand) -> list[bytes]:
+        if cmd.cmd == Cmd.OPEN and self._sync_next == 3:
+            self._open()
+            return []
+        if cmd.cmd == self._sync_next and cmd.cmd <= 2:
+            self._sync_next += 1
+            c = self.cfg
+            if cmd.cmd == 2:
+                return [SyncReply(2, c.robot_name, c.robot_class, c.robot_subclass).encode()]
+            return [SyncReply(cmd.cmd).encode()]
+        # Out of step: start over, SYNC0 echoes again.
+        self._sync_next = 1 if cmd.cmd == 0 else 0
+        return [SyncReply(0).encode()] if cmd.cmd == 0 else []
+
+    def _open(self) -> None:
+        self.is_open = True
+        self.motors_enabled = False
+        self.sonar_on = True
+        self.base.clear_setpoints()
+        self._next_cycle = self.now_secs + self.cfg.sip_cycle_secs
+
+    def _close(self) -> None:
+        self.arm.close_session(self.now_secs)
+        self.base.restore_defaults()
+        self._session_reset()
+
+    def _dispatch(self, c: DecodedCommand) -> None:
+        cmd, value = c.cmd, c.value
+        if cmd == Cmd.CLOSE:
+            self._close()
+        elif cmd == Cmd.ENABLE:
+            self.motors_enabled = bool(value)
+            self.base.clear_setpoints()
+        elif cmd in _BASE_MOTION and self.motors_enabled or cmd in _BASE_SETTINGS:
+            self.base.command(cmd, value)
+        elif cmd in (Cmd.STOP, Cmd.E_STOP):
+            self.base.stop(emergency=cmd == Cmd.E_STOP)
+        elif cmd == Cmd.SONAR:
+            self.sonar_on = bool(value)
+        elif cmd == Cmd.CONFIG:
+            self._config_pending = True
+        elif Cmd.ARM_INFO <= cmd <= Cmd.ARM_GRIPPARK:
+            self.arm.command(cmd, value, self.now_secs)
+        elif cmd == Cmd.GRIPPER:
+            self.paddles.command(value or 0)
+        elif cmd == Cmd.GRIPPERVAL:
+            self.paddles.value(value or 0)
+        elif cmd == Cmd.GRIPREQUEST:
+            self.paddles.request_mode = value or 0
+        # Anything else (PULSE, 62 = BATTERYINFO/ENDSIM, unknown numbers) is ignored.
+
+    def advance(self, now_secs: float) -> list[bytes]:
+        """Run the physics up to `now_secs`; returns the packets whose cycle came due."""
+        out: list[bytes] = []
+        step = self.cfg.physics_step_secs
+        while self.now_secs + step <= now_secs + 1e-9:
+            self._physics(step)
+            self.now_secs += step
+            if self.now_secs + 1e-9 >= self._next_cycle:
+                self._next_cycle += self.cfg.sip_cycle_secs
+                out += self._cycle_packets()
+        return out
+
+    def arm_angles_rad(self) -> tuple[float, ...]:
+        """True arm joint angles 1..5 (schema convention)."""
+        return tuple(cal.ticks_to_rad(t) for cal, t in zip(self._cal, self.arm.ticks, strict=False))
+
+    def gripper_tip_m(self) -> tuple[float, float, float]:
+        """Gripper reference point in the world frame."""
+        return gripper_tip_world_m(self.base.pose_m(), self.arm_angles_rad())
+
+    def _physics(self, dt: float) -> None:
+        halted = not self.motors_enabled or self.watchdog_tripped
+        self.base.step(dt, halted=halted)
+        self.arm.step(dt, self.now_secs)
+        self.paddles.step(dt)
+        opening = gripper_open_fraction(self.arm.ticks[5], self.cfg.arm_joints[5])
+        self.world.step(self.gripper_tip_m(), gripper_closed=opening < GRIP_CLOSED_FRACTION)
+        draw = 0.002 if self.base.moving else 0.0002
+        self.battery_v = max(self.battery_v - draw * dt / 60, 10.0)
+
+    def _cycle_packets(self) -> list[bytes]:
+        out = [self.sip().encode()]
+        arm = self.arm
+        if arm.status_mode >= 2 or arm.status_once:
+            out.append(arm.packet().encode())
+            arm.status_once = False
+        if arm.info_pending:
+            out.append(arm.info().encode())
+            arm.info_pending = False
+        if self.paddles.request_mode:
+            p = self.paddles
+            out.append(GripperPacket(1, p.state_byte(), p.grasp_time).encode())
+            p.request_mode = p.request_mode if p.request_mode > 1 else 0
+        if self._config_pending:
+            out.append(self.config_packet().encode())
+            self._config_pending = False
+        return out
+
+    def _sonar_readings(self) -> tuple[SonarReading, ...]:
+        if not self.sonar_on or not self.cfg.sonar_per_cycle:
+            return ()
+        cfg = self.cfg
+        ranges = self.world.sonar_ranges_m(self.base.pose_m(), cfg.sonar_max_range_m)
+        readings = []
+        for _ in range(min(cfg.sonar_per_cycle, len(ranges))):
+            i = self._sonar_next
+            self._sonar_next = (i + 1) % len(ranges)
+            mm = max(ranges[i] + self.rng.gauss(0.0, cfg.sonar_noise_m), 0.0) * 1000
+            raw = min(round(mm / self.params.range_conv_mm), 0xFFFF)
+            if raw != self._sonar[i]:
+                self._sonar[i] = raw
+                readings.append(SonarReading(i, raw))
+        return tuple(readings)
+
+    def sip(self) -> Sip:
+        """The SIP for the current state (x/y 15-bit wrapped in DistConvFactor units)."""
+        p, b = self.params, self.base
+        left, right = b.wheel_speeds_mmps()
+        th = _angle_units(b.th_rad, p.angle_conv_rad)
+        control = _angle_units(b.heading_set if b.mode == "heading" else b.th_rad, p.angle_conv_rad)
+        flags = (0x01 if self.motors_enabled else 0) | (0x02 if self.sonar_on else 0)
+        battery_dv = min(round(self.battery_v * 10), 255)
+        ext = self.cfg.sip_extended
+        return Sip(
+            0x33 if b.moving else 0x32,
+            round(b.x_mm / p.dist_conv_mm) & 0x7FFF, round(b.y_mm / p.dist_conv_mm) & 0x7FFF,
+            th, round(left / p.vel_conv_mmps), round(right / p.vel_conv_mmps), battery_dv, 0,
+            control, flags, 0, self._sonar_readings(), self.paddles.state_byte(), 0, 0,
+            self.paddles.digin_byte(), 0,
+            battery_x10=battery_dv if ext else None, charge_state=0 if ext else None,
+            rot_vel_raw=round(math.degrees(b.w) * 10) if ext else None,
+        )  # fmt: skip
+
+    def config_packet(self) -> ConfigPacket:
+        """A P2OS-length CONFIGpac describing this robot."""
+        c, lim = self.cfg, self.base.limits
+        return ConfigPacket(
+            c.robot_class, c.robot_subclass, "SIM0001", 0, c.rot_vel_top_degps,
+            c.trans_vel_top_mmps, 300, 1000, 1000, c.robot_name,
+            round(c.sip_cycle_secs * 1000), 0, 0, 1, 1, 0, 110, 16570,
+            round(c.watchdog_secs * 1000), 0, 200, 100, 300, 50,
+            round(math.degrees(lim.w_max)), round(lim.v_max),
+        )  # fmt: skip
+
+
+def _angle_units(angle_rad: float, conv_rad: float) -> int:
+    """Heading as a signed angle-unit count in [-2048, 2048) for 4096 units per turn."""
+    units = round(angle_rad / conv_rad)
+    half = round(math.pi / conv_rad)
+    return (units + half) % (2 * half) - half

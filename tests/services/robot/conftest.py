@@ -1,0 +1,38 @@
+"""Fixtures shared by the robot service tests."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from services.robot.config import PioneerConfig, SimConfig
+
+
+@pytest.fixture
+def vectors_path(shared_dir: Path) -> Path:
+    """The byte-exact ARCOS vectors (skips where ../shared is absent)."""
+    path = shared_dir / "vectors" / "arcos.json"
+    if not path.exists():
+        pytest.skip(f"vectors absent: {path}")
+    return path
+
+
+# Short arm settling and fast joints keep the suite quick; the logic is the same as the defaults.
+FAST_SIM = SimConfig(arm_power_settle_secs=0.2)
+
+
+def fast_config(**overrides: object) -> PioneerConfig:
+    """Driver configuration for tests: short settle, fast joints and base, quick drop detection."""
+    base: dict[str, object] = {
+        "arm_power_settle_secs": 0.2,
+        "arm_speed_ms": 10,
+        "link_timeout_secs": 0.4,
+        "reconnect_backoff_secs": 0.05,
+        "max_accel_mps2": 1.0,
+        "max_alpha_radps2": 3.0,
+        "baud": 115200,
+        "sim": FAST_SIM,
+    }
+    base.update(overrides)
+    return PioneerConfig(**base)  # type: ignore[arg-type]

@@ -1,0 +1,66 @@
+"""services.robot imports only the standard library, pyserial, Zenoh and msgspec (robot laptop)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[3]
+
+PROBE = r"""
+import importlib, pkgutil, sys
+
+BLOCKED = ("numpy", "cv2", "scipy", "rerun", "PIL", "pyarrow")
+# Loaded only with --rerun; the robot laptop runs without rerun-sdk.
+OPTIONAL = {"services.robot.rerun_view"}
+
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in BLOCKED:
+            raise ImportError(f"services.robot must not import {name}")
+        return None
+
+sys.meta_path.insert(0, Block())
+before = set(sys.modules)
+import services.robot as pkg
+names = [m.name for m in pkgutil.walk_packages(pkg.__path__, "services.robot.")
+         if m.name not in OPTIONAL]
+for name in names:
+    importlib.import_module(name)
+# msgspec looks for typing_extensions and goes on without it.
+allowed = set(sys.stdlib_module_names) | {"services", "serial", "shared", "zenoh", "msgspec"}
+allowed |= {"typing_extensions"}
+roots = {m.split(".")[0] for m in set(sys.modules) - before}
+print(len(names), sorted(roots - allowed))
+"""
+
+
+def test_every_module_imports_without_heavy_dependencies():
+    out = subprocess.run(
+        [sys.executable, "-c", PROBE],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert out.returncode == 0, out.stderr
+    count, extra = out.stdout.strip().split(" ", 1)
+    assert int(count) >= 20
+    assert extra == "[]"
+
+
+def test_the_blocker_does_block():
+    probe = PROBE.replace(
+        "import services.robot as pkg", "import numpy\nimport services.robot as pkg"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert out.returncode != 0 and "must not import numpy" in out.stderr
