@@ -55,6 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("service_args", nargs=argparse.REMAINDER, help="the service's flags")
     serve.set_defaults(func=lambda a: _serve(a.name, a.service_args))
     _add_query(sub)
+    _add_demo(sub)
     _add_bench(sub)
     for module in (
         "services.robot.commands",
@@ -180,6 +181,38 @@ def _run_query(args: argparse.Namespace) -> int:
     if not outcome.replies and not outcome.errors:
         print(f"imitate query: no reply on {args.key}: is its service running?", file=sys.stderr)
     return 0 if outcome.ok else 1
+
+
+def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    demo = sub.add_parser(
+        "demo",
+        help="the main job: the paper's stages end to end on embedded defaults",
+        description="Start the whole stack on a free port, watch a rendered demonstrator, follow "
+        "the hand with the simulated arm, check the body schema, learn and recognise the letter, "
+        "perform it; print a summary and write a Rerun recording.",
+    )
+    demo.add_argument(
+        "--rerun",
+        default="save:imitate-demo",
+        type=RerunSink.parse,
+        help="off | save:DIR (default save:imitate-demo) | connect[:URL] | serve",
+    )
+    demo.add_argument("--letter", default="a", help="the letter the demonstrator writes (a)")
+    demo.add_argument("--data-dir", type=Path, help="keep the library's database here")
+    demo.add_argument("--ik-trials", type=int, default=100, help="FK->IK->FK round trips (100)")
+    demo.set_defaults(func=_run_demo)
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    from services.demo import DemoConfig, run_demo  # noqa: PLC0415 - keeps --help fast
+
+    logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(levelname)s %(message)s")
+    cfg = DemoConfig(rerun=str(args.rerun), letter=args.letter, data_dir=args.data_dir,
+                     ik_trials=args.ik_trials)  # fmt: skip
+    summary = run_demo(cfg)
+    print("demo: " + ("all stages ran" if not summary.failures else
+                      f"{len(summary.failures)} stage(s) failed"))  # fmt: skip
+    return 1 if summary.failures else 0
 
 
 def _add_bench(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -14,6 +14,7 @@ import multiprocessing
 import multiprocessing.connection
 import os
 import signal
+import socket
 import sys
 import threading
 import time
@@ -51,6 +52,10 @@ class UpConfig:
     arm: Path | None = None
     # Services to start; every available one when empty.
     services: list[str] = field(default_factory=list)
+    # Logging level of every service.
+    log_level: str = "INFO"
+    # More `imitate serve NAME` flags per service, e.g. {"vision": ["--num-frames", "270"]}.
+    extra_args: dict[str, list[str]] = field(default_factory=dict)
     # First restart delay after a crash, doubled on each crash up to the maximum, seconds.
     backoff_initial_secs: float = 0.5
     backoff_max_secs: float = 10.0
@@ -88,14 +93,21 @@ def child_argv(name: str, cfg: UpConfig, *, rerun_sink: str) -> list[str]:
     argv: list[str] = []
     for endpoint in cfg.endpoints:
         argv += ["--connect", _loopback(endpoint)]
-    argv += ["--rerun", rerun_sink]
+    argv += ["--rerun", rerun_sink, "--log-level", cfg.log_level]
     if name == "robot":
         argv += ["--robot", cfg.robot]
     if name == "library" and cfg.data_dir is not None:
         argv += ["--data-dir", str(cfg.data_dir)]
     if name == "schema" and cfg.arm is not None:
         argv += ["--arm", str(cfg.arm)]
-    return argv
+    return argv + list(cfg.extra_args.get(name, []))
+
+
+def free_endpoint(host: str = "127.0.0.1") -> str:
+    """Return ``tcp/HOST:PORT`` with a TCP port that nothing listens on right now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind((host, 0))
+        return f"tcp/{host}:{sock.getsockname()[1]}"
 
 
 def _loopback(endpoint: str) -> str:
@@ -191,6 +203,7 @@ class _ReadyWatch:
         self.expected = set(expected)
         self.alive: set[str] = set()
         self._reported = False
+        self.stopping = False
         self._on_ready = on_ready
         self._lock = threading.Lock()
 
@@ -201,7 +214,8 @@ class _ReadyWatch:
                 self.alive.add(name)
             else:
                 self.alive.discard(name)
-                log.warning("%s is down", name)
+                if not self.stopping:
+                    log.warning("%s is down", name)
             if not self._reported and self.expected <= self.alive:
                 self._reported = True
                 self._on_ready(sorted(self.alive))
@@ -226,6 +240,8 @@ def run_up(
     zconf = client_config(cfg.connect) if cfg.connect else router_config(cfg.listen)
     supervisor = Supervisor(cfg, rerun_sink=str(sink))
     watch = _ReadyWatch([c.name for c in supervisor.children], on_ready or (lambda _n: None))
+    if not supervisor.children and on_ready is not None:
+        on_ready([])
     deadline = None if duration_secs is None else time.monotonic() + duration_secs
     with open_session(zconf) as session:
         token_sub = session.liveliness().declare_subscriber(
@@ -236,6 +252,7 @@ def run_up(
             while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
                 supervisor.watch(0.2)
         finally:
+            watch.stopping = True
             supervisor.stop()
             token_sub.undeclare()
     del recording

@@ -351,7 +351,7 @@ class VisionServiceConfig:
     # Highest frame rate delivered from a file, folder or the demo, frames per second.
     max_fps: float = 30.0
     # How long to wait at start for schema/info (the arm's reach), seconds.
-    schema_timeout_secs: float = 2.0
+    schema_timeout_secs: float = 5.0
     # Log the camera image to Rerun every this many frames (markers go every frame).
     rerun_image_every: int = 3
     # The percept itself.

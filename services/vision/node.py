@@ -36,7 +36,20 @@ PUBLICATIONS: dict[str, tuple[str, type[msgspec.Struct]]] = {
 
 
 def arm_reach_m(session: zenoh.Session, *, timeout_secs: float) -> float | None:
-    """Ask ``schema/info`` for the arm's reach; None when no schema answers in time."""
+    """Ask ``schema/info`` for the arm's reach; None when no schema is up within the timeout.
+
+    Services start in any order, so it waits (up to the timeout) for the schema's liveliness
+    token before asking: a query with no queryable would return nothing at once.
+    """
+    up = threading.Event()
+    token = session.liveliness().declare_subscriber(
+        keys.health("schema"), lambda _sample: up.set(), history=True
+    )
+    try:
+        if not up.wait(timeout_secs):
+            return None
+    finally:
+        token.undeclare()
     for reply in session.get(keys.SCHEMA_INFO, timeout=timeout_secs):
         if reply.ok is not None:
             return decode(reply.ok.payload.to_bytes(), InfoReply).reach_m

@@ -1,0 +1,268 @@
+"""``imitate demo``: the paper's stages end to end, on embedded defaults, over Zenoh only.
+
+It starts the whole stack as ``imitate up`` does (an embedded router on a free port, every
+service in its own process, the robot simulator) and then, as any Zenoh client could:
+
+1. watches immediate imitation: vision's demo source renders a demonstrator writing a letter,
+   the schema makes the simulated arm follow the hand (``percept/target`` -> ``robot/cmd/arm``);
+2. checks the body schema: FK -> IK -> FK round trips through ``schema/fk`` and ``schema/ik``;
+3. teaches the library synthetic letters by several writers (``library/learn``), classifies the
+   hand path it saw (``library/classify``) and performs the template's unique representation
+   with the arm (deferred imitation: ``library/templates`` -> ``schema/path`` -> ``robot/cmd/arm``).
+
+It prints a short summary and writes a Rerun recording (``DIR/<process>.rrd``, one recording id).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import msgspec
+import numpy as np
+import zenoh
+
+from services.registry import available_services
+from services.schema.config import FitConfig
+from services.schema.loader import load_description
+from services.schema.path import fit_path_to_workspace
+from services.supervisor import UpConfig, free_endpoint, run_up
+from services.vision.letters import LETTERS, write_letter
+from shared import keys
+from shared.codec import decode_error, encode
+from shared.messages import RobotState, Target
+from shared.session import client_config, open_session
+
+
+class DemoError(RuntimeError):
+    """A stage of the demo could not run; the message says which and why."""
+
+
+@dataclass
+class DemoConfig:
+    """What the demo does."""
+
+    # Rerun sink of every process: off | save:DIR | connect[:URL] | serve.
+    rerun: str = "save:imitate-demo"
+    # Library database folder; a temporary one when None.
+    data_dir: Path | None = None
+    # FK -> IK -> FK round trips of the body-schema stage.
+    ik_trials: int = 100
+    # Synthetic writers each letter is learnt from; two more are classified.
+    writers: int = 3
+    # The letter the demonstrator writes, and the frames of one demonstration.
+    letter: str = "a"
+    demo_frames: int = 90
+    # Waypoints of the deferred performance sent to the arm.
+    perform_waypoints: int = 24
+    seed: int = 0
+
+
+@dataclass
+class DemoSummary:
+    """What the demo measured, line by line."""
+
+    lines: list[str] = field(default_factory=list)
+    failures: list[str] = field(default_factory=list)
+    values: dict[str, Any] = field(default_factory=dict)
+
+    def add(self, text: str) -> None:
+        """Add one line and print it at once (the demo takes a while)."""
+        self.lines.append(text)
+        print(text, flush=True)
+
+    def fail(self, text: str) -> None:
+        """Record a stage that did not work."""
+        self.failures.append(text)
+        self.add(f"  FAILED: {text}")
+
+
+class Client:
+    """Typed JSON queries over one session."""
+
+    def __init__(self, session: zenoh.Session) -> None:
+        """Query through ``session``."""
+        self.session = session
+
+    def ask(self, key: str, request: Any = None, *, timeout_secs: float = 20.0) -> Any:
+        """Query ``key``; return the decoded reply, or raise DemoError on an error or none."""
+        payload = b"" if request is None else encode(request)
+        for reply in self.session.get(key, payload=payload, timeout=timeout_secs):
+            if reply.ok is not None:
+                return msgspec.json.decode(reply.ok.payload.to_bytes())
+            error = decode_error(reply.err.payload.to_bytes())
+            raise DemoError(f"{key}: {error.error}: {error.message}")
+        raise DemoError(f"{key}: no reply")
+
+
+def run_demo(cfg: DemoConfig) -> DemoSummary:
+    """Start a stack, run every stage, stop the stack; return the summary."""
+    summary = DemoSummary()
+    endpoint = free_endpoint()
+    with tempfile.TemporaryDirectory(prefix="imitate-demo-") as scratch:
+        up = UpConfig(
+            listen=[endpoint],
+            rerun=cfg.rerun,
+            data_dir=cfg.data_dir or Path(scratch),
+            log_level="WARNING",
+            extra_args={"vision": ["--num-frames", str(3 * cfg.demo_frames),
+                                   "--cfg", f"demo_letter:{cfg.letter}",
+                                   "--cfg", f"demo_frames:{cfg.demo_frames}"]},
+        )  # fmt: skip
+        stop, ready = threading.Event(), threading.Event()
+        stack = threading.Thread(
+            target=run_up, args=(up,), kwargs={"stop": stop, "on_ready": lambda _n: ready.set()}
+        )
+        stack.start()
+        try:
+            if not ready.wait(120):
+                raise DemoError("the services did not come up within 120 s")
+            summary.add(f"stack up on {endpoint}: {', '.join(available_services())}")
+            with open_session(client_config([endpoint], timeout_secs=10)) as session:
+                _stages(Client(session), cfg, summary)
+        finally:
+            stop.set()
+            stack.join(30)
+    if cfg.rerun.startswith("save:"):
+        summary.add(f"Rerun recording: rerun {cfg.rerun[5:]}/*.rrd")
+    return summary
+
+
+def _stages(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
+    stages: list[tuple[str, Callable[[], None]]] = [
+        ("immediate imitation", lambda: _watch(client, cfg, summary)),
+        ("body schema", lambda: _schema(client, cfg, summary)),
+    ]
+    if "library" in available_services():
+        stages += [
+            ("movement library", lambda: _learn(client, cfg, summary)),
+            ("recognition and deferred imitation", lambda: _recognise(client, cfg, summary)),
+        ]
+    for name, stage in stages:
+        summary.add(f"== {name}")
+        try:
+            stage()
+        except DemoError as exc:
+            summary.fail(f"{name}: {exc}")
+
+
+def _watch(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
+    """Collect one whole demonstration from percept/target, and the arm following it."""
+    targets: dict[int, list[float]] = {}
+    states: list[RobotState] = []
+    done = threading.Event()
+    loop = cfg.demo_frames
+
+    def on_target(sample: zenoh.Sample) -> None:
+        target = msgspec.json.decode(sample.payload.to_bytes(), type=Target)
+        targets[target.seq] = target.pose
+        starts = [s for s in targets if s % loop == 0]
+        if starts and all(s in targets for s in range(min(starts), min(starts) + loop - 2)):
+            done.set()
+
+    def on_state(sample: zenoh.Sample) -> None:
+        states.append(msgspec.json.decode(sample.payload.to_bytes(), type=RobotState))
+
+    subs = [
+        client.session.declare_subscriber(keys.PERCEPT_TARGET, on_target),
+        client.session.declare_subscriber(keys.ROBOT_STATE, on_state),
+    ]
+    try:
+        if not done.wait(3 * loop / 30.0 + 20.0):
+            raise DemoError(f"saw {len(targets)} targets, not one whole demonstration")
+    finally:
+        for sub in subs:
+            sub.undeclare()
+    start = min(s for s in targets if s % loop == 0)
+    path = [targets[s] for s in range(start, start + loop) if s in targets]
+    summary.values["observed_path"] = path
+    moved = _joint_travel_rad(states)
+    summary.add(f"  vision: {len(targets)} targets; one demonstration of {len(path)} frames kept")
+    connected = bool(states) and states[-1].connected
+    summary.add(
+        f"  robot: {len(states)} robot/state messages, connected={connected}, "
+        f"arm joints travelled {moved:.2f} rad following the hand"
+    )
+    if not connected:
+        raise DemoError("the robot simulator never reported connected")
+
+
+def _joint_travel_rad(states: list[RobotState]) -> float:
+    if len(states) < 2:
+        return 0.0
+    joints = np.asarray([s.joints_rad for s in states])
+    return float(np.abs(np.diff(joints, axis=0)).sum())
+
+
+def _schema(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
+    """FK -> IK -> FK round trips over Zenoh from random joint configurations."""
+    info = client.ask(keys.SCHEMA_INFO)
+    rng = np.random.default_rng(cfg.seed)
+    lower = np.array([j["lower_rad"] for j in info["joints"]])
+    upper = np.array([j["upper_rad"] for j in info["joints"]])
+    errors, reached, started = [], 0, time.perf_counter()
+    for _ in range(cfg.ik_trials):
+        q = rng.uniform(lower, upper)
+        pose = client.ask(keys.SCHEMA_FK, {"joints": q.tolist()})["pose"]
+        ik = client.ask(keys.SCHEMA_IK, {"target": pose[:3]})
+        back = client.ask(keys.SCHEMA_FK, {"joints": ik["joints"]})["pose"]
+        errors.append(math.dist(back[:3], pose[:3]))
+        reached += bool(ik["reached"]) and errors[-1] < 1e-3
+    ms = 1000 * (time.perf_counter() - started) / (3 * cfg.ik_trials)
+    summary.values["ik_success"] = reached / cfg.ik_trials
+    summary.add(f"  {info['name']}: {info['n_joints']} joints, reach {info['reach_m']:.3f} m")
+    summary.add(f"  FK->IK->FK over Zenoh: {reached}/{cfg.ik_trials} reached, median error "
+                f"{1000 * float(np.median(errors)):.3f} mm, {ms:.2f} ms per query")  # fmt: skip
+
+
+def _learn(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
+    """Teach the library every synthetic letter, then classify unseen writers."""
+    for letter in LETTERS:
+        for writer in range(1, cfg.writers + 1):
+            points = write_letter(letter, writer=writer).tolist()
+            client.ask(keys.LIBRARY_LEARN, {"points": points, "label": letter})
+    right = total = 0
+    for letter in LETTERS:
+        for writer in range(cfg.writers + 1, cfg.writers + 3):
+            reply = client.ask(
+                keys.LIBRARY_CLASSIFY, {"points": write_letter(letter, writer=writer).tolist()}
+            )
+            right += reply["label"] == letter
+            total += 1
+    summary.values["library_accuracy"] = right / total
+    templates = client.ask(keys.LIBRARY_TEMPLATES)["templates"]
+    summary.add(
+        f"  learnt {len(LETTERS)} letters x {cfg.writers} writers -> {len(templates)} "
+        f"templates; unseen writers classified {right}/{total}"
+    )
+
+
+def _recognise(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
+    """Classify the watched hand path, then perform its template with the arm."""
+    path = summary.values.get("observed_path")
+    if not path:
+        raise DemoError("no demonstration was watched")
+    # The arm's y points left and the camera's u right: (-y, z) is the letter as seen.
+    points = [[-pose[1], pose[2]] for pose in path]
+    reply = client.ask(keys.LIBRARY_CLASSIFY, {"points": points})
+    label = reply["label"]
+    summary.values["recognised"] = label
+    summary.add(f"  the demonstrator wrote {cfg.letter!r}; the library says {label!r} "
+                f"(novel={reply['novel']})")  # fmt: skip
+    if label is None:
+        raise DemoError("the watched movement was not recognised")
+    template = client.ask(keys.library_template(label))["templates"][0]["path"]
+    fitted = fit_path_to_workspace(load_description(), template, FitConfig(mirror=True))
+    plan = client.ask(keys.SCHEMA_PATH, {"path": fitted.points_m.tolist()})
+    joints = plan["joints"]
+    step = max(1, len(joints) // cfg.perform_waypoints)
+    for q in joints[::step]:
+        client.ask(keys.ROBOT_CMD_ARM, {"joints_rad": q})
+    summary.add(f"  performed {label!r}: {len(joints)} waypoints planned, all reached="
+                f"{all(plan['reached'])}, {len(joints[::step])} sent to the arm")  # fmt: skip
