@@ -211,6 +211,9 @@ class PioneerConfig:
     baud: int = 9600
     # Never write faster than baud/10 bytes/s, so commands cannot queue up and go stale.
     pace_to_baud: bool = True
+    # Share of baud/10 the writer paces to: below 1, so that the writer's burst allowance never
+    # pushes a measured second above what the wire carries.
+    pace_fraction: float = 0.98
     # Base command watchdog: stop the base when moving and no command came for this long.
     watchdog_timeout_secs: float = 0.5
     # disconnect() sends ENABLE 0 after STOP; False leaves the motors enabled (e.g. to hand
@@ -268,6 +271,8 @@ class PioneerConfig:
             raise ValueError(
                 "port_url is empty: give 'sim', '/dev/ttyUSB0' or 'socket://host:8101'"
             )
+        if not 0.0 < self.pace_fraction <= 1.0:
+            raise ValueError(f"pace_fraction must be in (0, 1], got {self.pace_fraction}")
         for name in ("baud", "watchdog_timeout_secs", "max_speed_mps", "max_accel_mps2"):
             _positive(name, getattr(self, name))
         for name in ("max_omega_radps", "max_alpha_radps2", "connect_timeout_secs"):

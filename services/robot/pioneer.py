@@ -39,7 +39,7 @@ class PioneerRobot(ArcosRobot):
         self._owned = list(owned)
 
     def _make_link(self) -> Link:
-        pace = self.cfg.baud / 10 if self.cfg.pace_to_baud else None
+        pace = self.cfg.pace_fraction * self.cfg.baud / 10 if self.cfg.pace_to_baud else None
         return SerialLink(self.url, baud=self.cfg.baud, pace_bytes_per_sec=pace)
 
     def close(self) -> None:
