@@ -30,6 +30,7 @@ import zenoh
 
 from services.registry import available_services
 from services.schema.config import FitConfig
+from services.schema.kinematics import fk
 from services.schema.loader import load_description
 from services.schema.path import fit_path_to_workspace
 from services.supervisor import UpConfig, free_endpoint, run_up
@@ -258,11 +259,51 @@ def _recognise(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
     if label is None:
         raise DemoError("the watched movement was not recognised")
     template = client.ask(keys.library_template(label))["templates"][0]["path"]
-    fitted = fit_path_to_workspace(load_description(), template, FitConfig(mirror=True))
+    description = load_description()
+    fitted = fit_path_to_workspace(description, template, FitConfig(mirror=True))
     plan = client.ask(keys.SCHEMA_PATH, {"path": fitted.points_m.tolist()})
     joints = plan["joints"]
     step = max(1, len(joints) // cfg.perform_waypoints)
-    for q in joints[::step]:
-        client.ask(keys.ROBOT_CMD_ARM, {"joints_rad": q})
-    summary.add(f"  performed {label!r}: {len(joints)} waypoints planned, all reached="
-                f"{all(plan['reached'])}, {len(joints[::step])} sent to the arm")  # fmt: skip
+    waypoints = list(range(0, len(joints), step))
+    errors = _perform(client, [joints[i] for i in waypoints], description)
+    planned = fitted.points_m[waypoints]
+    achieved_m = [math.dist(a, b) for a, b in zip(errors, planned.tolist(), strict=True)]
+    summary.values["perform_error_m"] = achieved_m
+    summary.add(
+        f"  performed {label!r} with the arm: {len(waypoints)} of {len(joints)} planned waypoints "
+        f"(all reachable: {all(plan['reached'])}); tool within "
+        f"{1000 * float(np.median(achieved_m)):.1f} mm (median) of the plan"
+    )
+
+
+def _perform(client: Client, waypoints: list[list[float]], description: Any) -> list[list[float]]:
+    """Send each waypoint and wait for the arm to get there; return the tool positions reached."""
+    latest: list[RobotState] = []
+    arrived = threading.Condition()
+
+    def on_state(sample: zenoh.Sample) -> None:
+        with arrived:
+            latest[:] = [msgspec.json.decode(sample.payload.to_bytes(), type=RobotState)]
+            arrived.notify_all()
+
+    sub = client.session.declare_subscriber(keys.ROBOT_STATE, on_state)
+    reached: list[list[float]] = []
+    try:
+        for q in waypoints:
+            sent = client.ask(keys.ROBOT_CMD_ARM, {"joints_rad": q})["joints_rad"]
+
+            def there(sent: list[float] = sent) -> bool:
+                state = latest[0] if latest else None
+                return (
+                    state is not None
+                    and not any(state.joints_moving)
+                    and all(abs(a - b) < 0.02 for a, b in zip(state.joints_rad, sent, strict=True))
+                )
+
+            with arrived:
+                arrived.wait_for(there, timeout=3.0)
+                joints = latest[0].joints_rad if latest else sent
+            reached.append(list(fk(description, joints).position_m))
+    finally:
+        sub.undeclare()
+    return reached

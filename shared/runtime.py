@@ -79,20 +79,25 @@ class ServiceRuntime:
         self,
         key: str,
         request_type: type[Req],
-        handler: Callable[[Req], Any],
+        handler: Callable[[Req], Any] | Callable[[Req, str], Any],
         *,
         inline: bool = False,
+        with_key: bool = False,
     ) -> None:
         """Answer ``key`` with ``handler(request)``, its return value encoded as JSON.
 
         The handler raises :class:`~shared.codec.RequestError` to answer an error; any other
         exception is answered as ``internal`` and logged, and the service goes on.
-        ``inline`` runs the handler on Zenoh's thread (for trivial, non-blocking handlers).
+        ``inline`` runs the handler on Zenoh's thread (for trivial, non-blocking handlers);
+        ``with_key`` calls ``handler(request, key)`` with the query's key (for wildcard keys).
         """
+        call: Callable[[Any, str], Any] = (
+            handler if with_key else (lambda request, _key: handler(request))  # type: ignore[assignment, call-arg]
+        )
 
         def on_query(query: zenoh.Query) -> None:
             if inline:
-                self._answer(query, request_type, handler)
+                self._answer(query, request_type, call)
                 return
             if not self._slots.acquire(blocking=False):
                 with query:
@@ -102,7 +107,7 @@ class ServiceRuntime:
                     )
                 return
             try:
-                self._pool.submit(self._answer_and_release, query, request_type, handler)
+                self._pool.submit(self._answer_and_release, query, request_type, call)
             except RuntimeError:  # the pool is shut down: the service is stopping
                 self._slots.release()
                 with query:
@@ -143,7 +148,7 @@ class ServiceRuntime:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
     def _answer_and_release(
-        self, query: zenoh.Query, request_type: type[Any], handler: Callable[[Any], Any]
+        self, query: zenoh.Query, request_type: type[Any], handler: Callable[[Any, str], Any]
     ) -> None:
         self._answer(query, request_type, handler, done=self._slots.release)
 
@@ -151,7 +156,7 @@ class ServiceRuntime:
         self,
         query: zenoh.Query,
         request_type: type[Any],
-        handler: Callable[[Any], Any],
+        handler: Callable[[Any, str], Any],
         *,
         done: Callable[[], None] | None = None,
     ) -> None:
@@ -172,11 +177,11 @@ class ServiceRuntime:
                 query.reply_err(body, encoding=zenoh.Encoding.APPLICATION_JSON)
 
     def _run(
-        self, query: zenoh.Query, request_type: type[Any], handler: Callable[[Any], Any]
+        self, query: zenoh.Query, request_type: type[Any], handler: Callable[[Any, str], Any]
     ) -> bytes:
         try:
             payload = query.payload.to_bytes() if query.payload is not None else b""
-            return encode(handler(decode(payload, request_type)))
+            return encode(handler(decode(payload, request_type), str(query.key_expr)))
         except RequestError:
             raise
         except Exception as exc:  # noqa: BLE001 - nothing a client sends may stop the service

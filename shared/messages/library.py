@@ -103,3 +103,45 @@ class LibraryEvent(Stamped):
     kind: str
     label: str
     samples: int
+
+
+class RecallRequest(Request):
+    """``library/recall``: a movement segmented from ``percept/target`` (deferred imitation)."""
+
+    #: 0 for the newest movement, 1 for the one before, ...
+    back: Annotated[int, msgspec.Meta(ge=0, le=1000)] = 0
+
+
+class RecallReply(Message):
+    """``library/recall`` reply: the remembered movement and what the library made of it."""
+
+    #: (n, 3) positions, metres, frame=arm base.
+    points: list[list[float]]
+    #: (n,) Unix times, seconds.
+    t: list[float]
+    #: (n, 3) roll, pitch, yaw, radians; null when the targets had none.
+    rpy_rad: list[list[float]] | None
+    label: str | None
+    novel: bool
+
+
+class ExportReply(Message):
+    """``library/export`` reply: every template with its cluster statistics, as JSON text."""
+
+    json: str
+    templates: int
+
+
+class ImportRequest(Request):
+    """``library/import`` request: templates from ``library/export``."""
+
+    json: Annotated[str, msgspec.Meta(min_length=2)]
+    #: Replace the library instead of adding to it.
+    replace: bool = False
+
+
+class ImportReply(Message):
+    """``library/import`` reply."""
+
+    imported: int
+    templates: int

@@ -1,0 +1,116 @@
+"""The movement library on Zenoh: ``library/classify|learn|templates``, memory and events.
+
+Besides the contract it answers ``library/templates/<label>``, ``library/recall`` (movements
+segmented from ``percept/target``), ``library/export`` and ``library/import``, and publishes
+``library/events`` after every change.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+
+import zenoh
+
+from services.library.config import LibraryConfig
+from services.library.handlers import LibraryHandlers
+from services.library.library import Library
+from shared import keys
+from shared.codec import RequestError, decode
+from shared.messages import (
+    ClassifyRequest,
+    Empty,
+    ImportRequest,
+    LearnRequest,
+    LibraryEvent,
+    RecallRequest,
+    Target,
+    TemplatesRequest,
+)
+from shared.rerun_log import RerunSink, open_recording
+from shared.runtime import Publisher, ServiceRuntime
+from shared.service import serve
+from shared.session import ZenohConfig
+
+log = logging.getLogger(__name__)
+
+DB_NAME = "library.sqlite"
+
+
+def with_data_dir(cfg: LibraryConfig, data_dir: Path | None) -> LibraryConfig:
+    """``cfg`` with its database in ``data_dir`` (created), unless a path is set already."""
+    if data_dir is None or cfg.db_path is not None:
+        return cfg
+    data_dir.mkdir(parents=True, exist_ok=True)
+    return replace(cfg, db_path=str(data_dir / DB_NAME))
+
+
+def run(
+    cfg: LibraryConfig,
+    zenoh_cfg: ZenohConfig,
+    *,
+    rerun: RerunSink | str = "off",
+    stop: threading.Event,
+    duration_secs: float | None = None,
+    ready: threading.Event | None = None,
+) -> None:
+    """Serve the library until ``stop`` (or ``duration_secs``)."""
+    library = Library(cfg)
+    log.info("%d templates loaded from %s", len(library), cfg.db_path or "memory")
+    rec = open_recording(rerun, process="library")
+
+    def build(session: zenoh.Session, runtime: ServiceRuntime) -> Callable[[], None]:
+        events = Publisher(session, keys.LIBRARY_EVENTS, reliable=True)
+        emit = _emitter(events, rec)
+        handlers = LibraryHandlers(library, emit=emit, memory_size=cfg.segmentation.memory_size)
+        runtime.add_queryable(keys.LIBRARY_CLASSIFY, ClassifyRequest, handlers.classify)
+        runtime.add_queryable(keys.LIBRARY_LEARN, LearnRequest, handlers.learn)
+        runtime.add_queryable(keys.LIBRARY_TEMPLATES, TemplatesRequest, handlers.templates)
+        runtime.add_queryable(
+            keys.library_template("*"),
+            Empty,
+            lambda _request, key: handlers.templates(TemplatesRequest(), label=key.rsplit("/")[-1]),
+            with_key=True,
+        )
+        runtime.add_queryable(keys.LIBRARY_RECALL, RecallRequest, handlers.recall)
+        runtime.add_queryable(keys.LIBRARY_EXPORT, Empty, handlers.export)
+        runtime.add_queryable(keys.LIBRARY_IMPORT, ImportRequest, handlers.import_)
+        subscriber = session.declare_subscriber(
+            keys.PERCEPT_TARGET, lambda sample: _observe(handlers, sample)
+        )
+
+        def cleanup() -> None:
+            subscriber.undeclare()
+            events.undeclare()
+            library.close()
+
+        return cleanup
+
+    serve("library", zenoh_cfg, build, stop=stop, duration_secs=duration_secs, ready=ready)
+
+
+def _observe(handlers: LibraryHandlers, sample: zenoh.Sample) -> None:
+    try:
+        target = decode(sample.payload.to_bytes(), Target)
+    except RequestError as exc:
+        log.warning("ignoring a malformed percept/target: %s", exc.message)
+        return
+    handlers.observe(target.pose, target.t)
+
+
+def _emitter(events: Publisher, rec: object | None) -> Callable[[LibraryEvent], None]:
+    view = None
+    if rec is not None:
+        from services.library.rerun_view import LibraryView  # noqa: PLC0415 - rerun is optional
+
+        view = LibraryView(rec)
+
+    def emit(event: LibraryEvent) -> None:
+        events.put(event)
+        if view is not None:
+            view.log(event)
+
+    return emit
