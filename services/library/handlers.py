@@ -53,6 +53,15 @@ def classify_reply(result: ClassifyResult) -> ClassifyReply:
     )
 
 
+def seen_from_camera(points_m: np.ndarray) -> np.ndarray:
+    """Arm-frame targets (n, 3) as the demonstrator's path reads in the image: (-y, z).
+
+    The arm's y axis points left and the camera's u right, so a letter written by the
+    demonstrator is (-y, z) in the arm frame; templates are learnt the way letters read.
+    """
+    return np.column_stack([-points_m[:, 1], points_m[:, 2]])
+
+
 class LibraryHandlers:
     """``library/*`` over one :class:`Library` and a memory of observed movements."""
 
@@ -103,13 +112,13 @@ class LibraryHandlers:
         return ImportReply(imported=count, templates=len(self.library))
 
     def recall(self, request: RecallRequest) -> RecallReply:
-        """``library/recall``: a remembered movement, classified."""
+        """``library/recall``: a remembered movement, classified as the camera saw it."""
         with self._lock:
             try:
                 movement = self.memory.recall(request.back)
             except IndexError as exc:
                 raise RequestError(NOT_FOUND, str(exc)) from exc
-        result = self.library.classify(movement.points)
+        result = self.library.classify(seen_from_camera(movement.points))
         return RecallReply(
             points=movement.points.tolist(),
             t=movement.t_secs.tolist(),
