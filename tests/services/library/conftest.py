@@ -34,6 +34,11 @@ def dollar() -> list[Sample]:
 
 
 @pytest.fixture(scope="session")
+def pbdlib() -> list[Sample]:
+    return _data("pbdlib_letters.jsonl")
+
+
+@pytest.fixture(scope="session")
 def letters5(chartraj: list[Sample]) -> list[Sample]:
     """chartraj a, b, c, d, s with 12 samples each (the paper's Table 2 letters, fewer)."""
     return select(chartraj, classes=["a", "b", "c", "d", "s"], per_class=12, seed=0)

@@ -1,0 +1,301 @@
+"""The movement library: classify, learn and list templates (what the Zenoh node serves).
+
+Classification (paper steps 4-8): the movement's features are matched by DTW against the cluster
+means of every template at once; the nearest templates (one per label, best first) get the full
+cluster scores of eq. 22-25 along their alignment path; the first whose scores pass eq. 26 and
+whose distance is within ``max_distance`` gives the label. None passing: the movement is novel.
+
+Learning: a labelled movement updates the nearest template of its label when it lies within
+``merge_distance`` (or the label already has ``max_templates_per_label`` templates), otherwise
+it starts a new template of that label, so a label gets several templates when its samples
+differ (different writers). An unlabelled movement is classified first; a novel one becomes a new
+label. Every learn is committed to SQLite before it returns.
+
+All public methods are serialised by one lock, so a Library may be shared by threads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from services.library import dtw
+from services.library.config import LibraryConfig
+from services.library.features import MovementFeatures, extract
+from services.library.store import TemplateStore, templates_from_json, templates_to_json
+from services.library.templates import Template
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One label's best template for a movement (fields of ``library/classify``).
+
+    Attributes:
+        label: the template's label.
+        dc: DC_k (eq. 22).
+        act_cluster: ActPerCluster_k (eq. 24).
+        act_feature: ActPerFeature_k (eq. 25).
+        distance: normalised DTW distance (mean local distance along the path).
+        accepted: the template passes eq. 26 and the distance threshold.
+        template_id: the template's storage id.
+    """
+
+    label: str
+    dc: float
+    act_cluster: float
+    act_feature: float
+    distance: float
+    accepted: bool
+    template_id: int | None
+
+
+@dataclass(frozen=True)
+class ClassifyResult:
+    """Reply of ``library/classify``: label or None, novelty, candidates best first."""
+
+    label: str | None
+    novel: bool
+    candidates: list[Candidate]
+
+
+@dataclass(frozen=True)
+class LearnResult:
+    """Reply of ``library/learn``.
+
+    Attributes:
+        label: label the movement was learnt under.
+        created: the label is new to the library.
+        samples: movements learnt under this label so far.
+        template_created: a new template was started (new label or new variant of one).
+        templates: templates this label now has.
+    """
+
+    label: str
+    created: bool
+    samples: int
+    template_created: bool
+    templates: int
+
+
+@dataclass(frozen=True)
+class TemplateInfo:
+    """One template in ``library/templates``; path is its unique representation."""
+
+    label: str
+    samples: int
+    clusters: int
+    path: list[list[float]]
+    template_id: int | None
+
+
+@dataclass(frozen=True)
+class TemplatesResult:
+    """Reply of ``library/templates``."""
+
+    templates: list[TemplateInfo]
+
+
+class Library:
+    """Movement templates with classification, learning and persistence."""
+
+    def __init__(self, cfg: LibraryConfig | None = None) -> None:
+        """Open the library; loads the templates from ``cfg.db_path`` when set.
+
+        Args:
+            cfg: configuration; defaults everywhere when None.
+        """
+        self.cfg = cfg or LibraryConfig()
+        self._lock = threading.RLock()
+        self._settings = dataclasses.asdict(self.cfg.features)
+        path = self.cfg.db_path
+        self._store = None if path is None else TemplateStore(path, settings=self._settings)
+        self._templates: list[Template] = [] if self._store is None else self._store.load()
+        self._rebuild()
+        dtw.warm_up()
+
+    def __len__(self) -> int:
+        with self._lock:
+            return len(self._templates)
+
+    def close(self) -> None:
+        """Close the SQLite file (the in-memory templates stay usable)."""
+        with self._lock:
+            if self._store is not None:
+                self._store.close()
+                self._store = None
+
+    def classify(self, points: FloatArray | list[list[float]]) -> ClassifyResult:
+        """Classify a movement.
+
+        Args:
+            points: (n, 2) or (n, 3) positions, n >= 1, any unit (normalised away).
+
+        Returns:
+            The label (None when novel), novelty and up to ``match.candidates`` candidates.
+        """
+        feats = extract(np.asarray(points, dtype=np.float64), self.cfg.features)
+        with self._lock:
+            return self._classify(feats.features, self._distances(feats))
+
+    def learn(
+        self, points: FloatArray | list[list[float]], label: str | None = None
+    ) -> LearnResult:
+        """Learn a movement, under ``label`` or, without one, under what it is classified as.
+
+        Args:
+            points: (n, 2) or (n, 3) positions, n >= 1.
+            label: class name; None classifies first and names novel movements
+                ``<novel_label_prefix><number>``.
+
+        Returns:
+            Where the movement went; it is on disk when this returns.
+        """
+        feats = extract(np.asarray(points, dtype=np.float64), self.cfg.features)
+        with self._lock:
+            dist = self._distances(feats)
+            if label is None:
+                label = self._classify(feats.features, dist).label or self._new_label()
+            created = label not in self._labels
+            tpl, made = self._absorb(feats, dist, label)
+            if self._store is not None:
+                self._store.save(tpl)
+            mine = [t for t in self._templates if t.label == label]
+            return LearnResult(label, created, sum(t.samples for t in mine), made, len(mine))
+
+    def templates(self, label: str | None = None, *, path_points: int = 64) -> TemplatesResult:
+        """List templates (all, or one label's) with their unique representation.
+
+        Args:
+            label: only this label's templates; None for all.
+            path_points: points in each unique-representation path.
+        """
+        with self._lock:
+            chosen = [t for t in self._templates if label is None or t.label == label]
+            return TemplatesResult(
+                [
+                    TemplateInfo(
+                        t.label,
+                        t.samples,
+                        t.size,
+                        t.unique_path(path_points).tolist(),
+                        t.template_id,
+                    )
+                    for t in chosen
+                ]
+            )
+
+    def export_json(self) -> str:
+        """All templates with their full cluster statistics, as JSON text."""
+        with self._lock:
+            return templates_to_json(self._templates, settings=self._settings)
+
+    def import_json(self, text: str, *, replace: bool = False) -> int:
+        """Add (or, with ``replace``, substitute) templates from :meth:`export_json` text.
+
+        Returns:
+            Number of templates imported.
+        """
+        incoming = templates_from_json(text, settings=self._settings)
+        with self._lock:
+            if replace:
+                self._templates = []
+                if self._store is not None:
+                    self._store.clear()
+            if self._store is not None:
+                self._store.save_many(incoming)
+            self._templates.extend(incoming)
+            self._rebuild()
+            return len(incoming)
+
+    # -- internals (called with the lock held) -------------------------------------------------
+
+    def _rebuild(self) -> None:
+        """Stack every template's cluster means into one padded (K, m, 3) array."""
+        size = max((t.size for t in self._templates), default=1)
+        self._means = np.zeros((len(self._templates), size, 3))
+        for k, tpl in enumerate(self._templates):
+            self._means[k, : tpl.size] = tpl.means()
+        self._lengths = np.array([t.size for t in self._templates], dtype=np.intp)
+        self._label_of = np.array([t.label for t in self._templates], dtype=object)
+        self._labels = set(self._label_of.tolist())
+
+    def _distances(self, feats: MovementFeatures) -> FloatArray:
+        m = self.cfg.match
+        return dtw.distances(
+            feats.features,
+            self._means,
+            self._lengths,
+            mode=m.local_distance,
+            alpha=m.alpha,
+            beta=m.beta_rad,
+            radius=m.band_radius,
+        )
+
+    def _align(self, features: FloatArray, k: int) -> dtw.DTWResult:
+        m = self.cfg.match
+        return dtw.dtw(
+            features,
+            self._means[k, : self._lengths[k]],
+            mode=m.local_distance,
+            alpha=m.alpha,
+            beta=m.beta_rad,
+            radius=m.band_radius,
+        )
+
+    def _classify(self, features: FloatArray, dist: FloatArray) -> ClassifyResult:
+        tcfg = self.cfg.templates
+        seen: set[str] = set()
+        candidates = []
+        for k in np.argsort(dist, kind="stable"):
+            tpl = self._templates[k]
+            if tpl.label in seen:
+                continue
+            seen.add(tpl.label)
+            scores = tpl.scores(features, self._align(features, int(k)).path, tcfg)
+            ok = scores.accepted(tcfg) and dist[k] <= tcfg.max_distance
+            candidates.append(
+                Candidate(
+                    tpl.label,
+                    scores.dc,
+                    scores.act_cluster,
+                    scores.act_feature,
+                    float(dist[k]),
+                    ok,
+                    tpl.template_id,
+                )
+            )
+            if len(candidates) == self.cfg.match.candidates:
+                break
+        label = next((c.label for c in candidates if c.accepted), None)
+        return ClassifyResult(label, label is None, candidates)
+
+    def _absorb(
+        self, feats: MovementFeatures, dist: FloatArray, label: str
+    ) -> tuple[Template, bool]:
+        """Update the nearest template of ``label`` or start one; returns it and whether new."""
+        tcfg = self.cfg.templates
+        own = np.flatnonzero(self._label_of == label) if len(dist) else np.empty(0, np.intp)
+        if len(own):
+            k = int(own[np.argmin(dist[own])])
+            if dist[k] <= tcfg.merge_distance or len(own) >= tcfg.max_templates_per_label:
+                tpl = self._templates[k]
+                tpl.update(feats.features, self._align(feats.features, k).path)
+                self._means[k, : tpl.size] = tpl.means()
+                return tpl, False
+        tpl = Template.create(feats.features, label)
+        self._templates.append(tpl)
+        self._rebuild()
+        return tpl, True
+
+    def _new_label(self) -> str:
+        prefix = self.cfg.novel_label_prefix
+        pattern = re.compile(re.escape(prefix) + r"(\d+)$")
+        numbers = [int(m.group(1)) for lb in self._labels if (m := pattern.match(lb))]
+        return f"{prefix}{max(numbers, default=0) + 1}"

@@ -1,0 +1,165 @@
+"""Template persistence: SQLite in WAL mode, and JSON export / import.
+
+Each template is one row; its cluster arrays are one float64 blob (T x 6: position mean x, y,
+angle sums cos, sin, position M2, angle M2), so loading thousands of templates is one SELECT and
+one ``np.frombuffer`` per row. ``synchronous=FULL`` makes every committed learn durable when the
+call returns, even across a power cut (WAL's default NORMAL may lose the last commits).
+
+The feature settings the templates were built with are kept in a ``meta`` table; opening a store
+with other settings is refused, since its templates would not be comparable.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from services.library.templates import Template
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS templates (
+    id INTEGER PRIMARY KEY,
+    label TEXT NOT NULL,
+    samples INTEGER NOT NULL,
+    clusters INTEGER NOT NULL,
+    data BLOB NOT NULL
+);
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+"""
+_COLUMNS = 6
+JSON_FORMAT = "imitate-library-templates/1"
+
+
+def _pack(tpl: Template) -> bytes:
+    data = np.column_stack(
+        [tpl.position_mean, tpl.angle_sum, tpl.position_m2, tpl.angle_m2]
+    ).astype("<f8")
+    return data.tobytes()
+
+
+def _unpack(row: tuple[int, str, int, int, bytes]) -> Template:
+    """A template from a (id, label, samples, clusters, data) row."""
+    tid, label, samples, clusters, blob = row
+    data = np.frombuffer(blob, dtype="<f8").reshape(clusters, _COLUMNS).copy()
+    return Template(label, samples, data[:, 0:2], data[:, 2:4], data[:, 4], data[:, 5], tid)
+
+
+class TemplateStore:
+    """Templates in one SQLite file.
+
+    Not thread-safe on its own: the :class:`~services.library.library.Library` serialises calls.
+    """
+
+    def __init__(self, path: str | Path, *, settings: dict[str, Any]) -> None:
+        """Open (or create) the store.
+
+        Args:
+            path: SQLite file; ``":memory:"`` for a throw-away store.
+            settings: the feature settings the templates depend on (JSON-serialisable).
+
+        Raises:
+            ValueError: the file holds templates made with other settings.
+        """
+        self._db = sqlite3.connect(str(path), check_same_thread=False, isolation_level=None)
+        self._db.execute("PRAGMA journal_mode=WAL")
+        self._db.execute("PRAGMA synchronous=FULL")
+        self._db.executescript(_SCHEMA)
+        wanted = json.dumps(settings, sort_keys=True)
+        row = self._db.execute("SELECT value FROM meta WHERE key = 'settings'").fetchone()
+        if row is None:
+            self._db.execute("INSERT INTO meta VALUES ('settings', ?)", (wanted,))
+        elif row[0] != wanted and self.count() > 0:
+            raise ValueError(
+                f"{path} holds templates made with feature settings {row[0]}, not {wanted}; "
+                "open it with those settings or use another file"
+            )
+        else:
+            self._db.execute("UPDATE meta SET value = ? WHERE key = 'settings'", (wanted,))
+
+    def count(self) -> int:
+        """Number of stored templates."""
+        return int(self._db.execute("SELECT COUNT(*) FROM templates").fetchone()[0])
+
+    def load(self) -> list[Template]:
+        """All templates in id order."""
+        rows = self._db.execute(
+            "SELECT id, label, samples, clusters, data FROM templates ORDER BY id"
+        ).fetchall()
+        return [_unpack(row) for row in rows]
+
+    def save(self, tpl: Template) -> None:
+        """Insert or update one template in its own committed transaction; sets its id."""
+        args = (tpl.label, tpl.samples, tpl.size, _pack(tpl))
+        if tpl.template_id is None:
+            cur = self._db.execute(
+                "INSERT INTO templates (label, samples, clusters, data) VALUES (?, ?, ?, ?)", args
+            )
+            tpl.template_id = int(cur.lastrowid or 0)
+        else:
+            self._db.execute(
+                "UPDATE templates SET label = ?, samples = ?, clusters = ?, data = ? WHERE id = ?",
+                (*args, tpl.template_id),
+            )
+
+    def save_many(self, templates: Iterable[Template]) -> None:
+        """Insert or update many templates in one transaction."""
+        self._db.execute("BEGIN")
+        try:
+            for tpl in templates:
+                self.save(tpl)
+        except BaseException:
+            self._db.execute("ROLLBACK")
+            raise
+        self._db.execute("COMMIT")
+
+    def clear(self) -> None:
+        """Delete every template."""
+        self._db.execute("DELETE FROM templates")
+
+    def close(self) -> None:
+        """Close the file."""
+        self._db.close()
+
+
+def templates_to_json(templates: Iterable[Template], *, settings: dict[str, Any]) -> str:
+    """Serialise templates (full cluster statistics) and the settings they were made with."""
+    items = [
+        {
+            "label": t.label,
+            "samples": t.samples,
+            "position_mean": t.position_mean.tolist(),
+            "angle_sum": t.angle_sum.tolist(),
+            "position_m2": t.position_m2.tolist(),
+            "angle_m2": t.angle_m2.tolist(),
+        }
+        for t in templates
+    ]
+    return json.dumps({"format": JSON_FORMAT, "settings": settings, "templates": items})
+
+
+def templates_from_json(text: str, *, settings: dict[str, Any]) -> list[Template]:
+    """Parse :func:`templates_to_json` output.
+
+    Raises:
+        ValueError: not this format, or made with other feature settings.
+    """
+    doc = json.loads(text)
+    if not isinstance(doc, dict) or doc.get("format") != JSON_FORMAT:
+        raise ValueError(f"not an {JSON_FORMAT} document")
+    if doc.get("settings") != json.loads(json.dumps(settings)):
+        raise ValueError(f"templates made with settings {doc.get('settings')}, not {settings}")
+    out = []
+    for item in doc["templates"]:
+        mean = np.asarray(item["position_mean"], dtype=np.float64).reshape(-1, 2)
+        sums = np.asarray(item["angle_sum"], dtype=np.float64).reshape(-1, 2)
+        m2p = np.asarray(item["position_m2"], dtype=np.float64)
+        m2a = np.asarray(item["angle_m2"], dtype=np.float64)
+        if not len(mean) == len(sums) == len(m2p) == len(m2a) >= 1 or int(item["samples"]) < 1:
+            raise ValueError(f"template {item.get('label')!r} has inconsistent clusters")
+        out.append(Template(str(item["label"]), int(item["samples"]), mean, sums, m2p, m2a))
+    return out

@@ -1,0 +1,43 @@
+"""The issue's accuracy targets on the real data sets (README "Results").
+
+The Table 2 set-ups take about a second and always run; the full chartraj, dollar1 LOWO and
+open-set runs take about a minute each and are marked slow (``pytest --slow``).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from services.library.evaluate import evaluate
+
+
+def test_table2_setup_on_chartraj_beats_the_paper(chartraj):
+    out = evaluate(chartraj, "split", list("abcds"), 31, 0)
+    assert out["samples"] == 155
+    assert out["accuracy"] >= 0.98  # the paper: 77.42 %
+
+
+def test_table2_setup_on_pbdlib_letters(pbdlib):
+    assert evaluate(pbdlib, "split", list("ABCDS"), None, 0)["accuracy"] >= 0.98
+
+
+@pytest.mark.slow
+def test_chartraj_twenty_letters_five_fold(chartraj):
+    out = evaluate(chartraj, "split")
+    assert out["folds"] == "stratified 5-fold"
+    assert out["accuracy"] >= 0.976 and out["closed_set_accuracy"] >= 0.976
+
+
+@pytest.mark.slow
+def test_dollar1_leave_one_writer_out(dollar):
+    out = evaluate(dollar, "split")
+    assert out["folds"] == "leave one writer out" and out["fold_count"] == 10
+    assert out["closed_set_accuracy"] >= 0.991
+
+
+@pytest.mark.slow
+def test_dollar1_open_set(dollar):
+    out = evaluate(dollar, "openset")
+    assert out["left_out"] == ["caret", "left_sq_bracket", "question_mark", "rectangle"]
+    assert out["novel_detection_rate"] >= 0.90
+    assert out["false_reject_rate"] <= 0.05
