@@ -43,8 +43,6 @@ class ArmCommand(Request):
 
     #: Target angles, radians, joints 1-5.
     joints_rad: ArmJoints
-    #: Optional step delay per tick, milliseconds (spec §5.2 ARM_SPEED).
-    step_delay_ms: Annotated[int, msgspec.Meta(ge=1, le=127)] | None = None
 
 
 class ArmCommanded(Message):
