@@ -1,0 +1,142 @@
+"""``imitate record FILE`` / ``imitate replay FILE``: keep a demonstration, play it back later.
+
+A recording is JSON lines, one publication a line: ``{"key", "t", "payload"}`` where ``t`` is the
+receive time (Unix seconds) and ``payload`` the message as published (JSON). Replay publishes
+every line on its key again, keeping the original spacing (``speed`` scales it), so the schema,
+the library and any other subscriber see the demonstration as if it were live.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO
+
+import msgspec
+import zenoh
+
+from shared import keys
+from shared.session import client_config, open_session
+
+#: What ``imitate record`` keeps when no key is given: the percept and the robot's state.
+DEFAULT_KEYS = ("percept/**", keys.ROBOT_STATE, keys.LIBRARY_EVENTS)
+#: How long replay waits for the subscribers of a key it starts publishing on, seconds.
+MATCH_WAIT_SECS = 1.0
+
+
+class Line(msgspec.Struct):
+    """One recorded publication."""
+
+    key: str
+    t: float
+    payload: msgspec.Raw
+
+
+@dataclass(frozen=True)
+class RecordStats:
+    """What a recording or a replay handled."""
+
+    lines: int
+    keys: dict[str, int]
+
+
+def record(
+    path: Path,
+    *,
+    connect: Sequence[str],
+    key_exprs: Sequence[str] = DEFAULT_KEYS,
+    stop: threading.Event,
+    duration_secs: float | None = None,
+    max_lines: int | None = None,
+) -> RecordStats:
+    """Write every publication on ``key_exprs`` to ``path`` until stopped (or bounds reached)."""
+    counts: dict[str, int] = {}
+    lock = threading.Lock()
+    full = threading.Event()
+    encoder = msgspec.json.Encoder()
+    with path.open("wb") as out, open_session(client_config(connect, timeout_secs=10)) as session:
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            key = str(sample.key_expr)
+            line = Line(key=key, t=time.time(), payload=msgspec.Raw(sample.payload.to_bytes()))
+            with lock:
+                if full.is_set():
+                    return
+                out.write(encoder.encode(line) + b"\n")
+                counts[key] = counts.get(key, 0) + 1
+                if max_lines is not None and sum(counts.values()) >= max_lines:
+                    full.set()
+                    stop.set()
+
+        subs = [session.declare_subscriber(k, on_sample) for k in key_exprs]
+        try:
+            stop.wait(timeout=duration_secs)
+        finally:
+            full.set()
+            for sub in subs:
+                sub.undeclare()
+    return RecordStats(sum(counts.values()), counts)
+
+
+def read_lines(handle: IO[bytes]) -> Iterator[Line]:
+    """Yield the lines of a recording; a malformed line raises ValueError naming its number."""
+    decoder = msgspec.json.Decoder(Line)
+    for number, raw in enumerate(handle, start=1):
+        if not raw.strip():
+            continue
+        try:
+            yield decoder.decode(raw)
+        except msgspec.DecodeError as exc:
+            raise ValueError(f"line {number} is not a recorded publication: {exc}") from exc
+
+
+def replay(
+    path: Path,
+    *,
+    connect: Sequence[str],
+    speed: float = 1.0,
+    stop: threading.Event,
+) -> RecordStats:
+    """Publish every line of ``path`` again on its key, with the recorded spacing / ``speed``."""
+    if not speed > 0:
+        raise ValueError(f"speed must be positive, got {speed}")
+    counts: dict[str, int] = {}
+    with path.open("rb") as handle, open_session(client_config(connect, timeout_secs=10)) as s:
+        publishers: dict[str, zenoh.Publisher] = {}
+        first_t: float | None = None
+        started = time.monotonic()
+        for line in read_lines(handle):
+            first_t = line.t if first_t is None else first_t
+            due = started + (line.t - first_t) / speed
+            if stop.wait(timeout=max(0.0, due - time.monotonic())):
+                break
+            if line.key not in publishers:
+                publishers[line.key] = _publisher(s, line.key)
+            publishers[line.key].put(bytes(line.payload))
+            counts[line.key] = counts.get(line.key, 0) + 1
+        for publisher in publishers.values():
+            publisher.undeclare()  # type: ignore[no-untyped-call]
+    return RecordStats(sum(counts.values()), counts)
+
+
+def _publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
+    # A new publisher's first puts go nowhere until its subscribers are known to it; wait a
+    # moment for them (a key nobody listens to just waits the moment out).
+    publisher = session.declare_publisher(key, encoding=zenoh.Encoding.APPLICATION_JSON)
+    matched = threading.Event()
+    listener = publisher.declare_matching_listener(
+        lambda status: matched.set() if status.matching else None
+    )
+    if not publisher.matching_status.matching:
+        matched.wait(MATCH_WAIT_SECS)
+    listener.undeclare()
+    return publisher
+
+
+def summary(stats: RecordStats, verb: str) -> str:
+    """One line for the terminal, e.g. ``recorded 90 publications: percept/target 90``."""
+    parts = ", ".join(f"{k} {n}" for k, n in sorted(stats.keys.items()))
+    return f"{verb} {stats.lines} publications" + (f": {parts}" if parts else "")
