@@ -217,6 +217,25 @@ class Publisher:
         self._pub.undeclare()  # type: ignore[no-untyped-call]
 
 
+def typed_callback(
+    message_type: type[Req], handler: Callable[[Req], None]
+) -> Callable[[zenoh.Sample], None]:
+    """A subscriber callback that decodes each sample as ``message_type`` for ``handler``.
+
+    A malformed publication is logged and skipped: nothing a publisher sends may stop a service.
+    """
+
+    def on_sample(sample: zenoh.Sample) -> None:
+        try:
+            message = decode(sample.payload.to_bytes(), message_type)
+        except RequestError as exc:
+            log.warning("ignoring a malformed %s: %s", sample.key_expr, exc.message)
+            return
+        handler(message)
+
+    return on_sample
+
+
 @contextmanager
 def stop_on_signals(stop: threading.Event) -> Generator[threading.Event, None, None]:
     """Set ``stop`` on SIGTERM or SIGINT while inside the block (main thread only)."""

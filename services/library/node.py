@@ -19,7 +19,6 @@ from services.library.config import LibraryConfig
 from services.library.handlers import LibraryHandlers
 from services.library.library import Library
 from shared import keys
-from shared.codec import RequestError, decode
 from shared.messages import (
     ClassifyRequest,
     Empty,
@@ -31,7 +30,7 @@ from shared.messages import (
     TemplatesRequest,
 )
 from shared.rerun_log import RerunSink, open_recording
-from shared.runtime import Publisher, ServiceRuntime
+from shared.runtime import Publisher, ServiceRuntime, typed_callback
 from shared.service import serve
 from shared.session import ZenohConfig
 
@@ -79,7 +78,8 @@ def run(
         runtime.add_queryable(keys.LIBRARY_EXPORT, Empty, handlers.export)
         runtime.add_queryable(keys.LIBRARY_IMPORT, ImportRequest, handlers.import_)
         subscriber = session.declare_subscriber(
-            keys.PERCEPT_TARGET, lambda sample: _observe(handlers, sample)
+            keys.PERCEPT_TARGET,
+            typed_callback(Target, lambda target: handlers.observe(target.pose, target.t)),
         )
 
         def cleanup() -> None:
@@ -90,15 +90,6 @@ def run(
         return cleanup
 
     serve("library", zenoh_cfg, build, stop=stop, duration_secs=duration_secs, ready=ready)
-
-
-def _observe(handlers: LibraryHandlers, sample: zenoh.Sample) -> None:
-    try:
-        target = decode(sample.payload.to_bytes(), Target)
-    except RequestError as exc:
-        log.warning("ignoring a malformed percept/target: %s", exc.message)
-        return
-    handlers.observe(target.pose, target.t)
 
 
 def _emitter(events: Publisher, rec: object | None) -> Callable[[LibraryEvent], None]:

@@ -19,7 +19,7 @@ from services.schema.handlers import SchemaHandlers
 from services.schema.ik import IkResult
 from services.schema.loader import load_description
 from shared import keys
-from shared.codec import RequestError, decode, encode
+from shared.codec import encode
 from shared.messages import (
     ArmCommand,
     Empty,
@@ -29,7 +29,7 @@ from shared.messages import (
     Target,
 )
 from shared.rerun_log import RerunSink, open_recording
-from shared.runtime import ServiceRuntime
+from shared.runtime import ServiceRuntime, typed_callback
 from shared.service import serve
 from shared.session import ZenohConfig
 
@@ -62,7 +62,7 @@ def run(
         follower = Follower(description, cfg, _arm_sender(session), on_solved=on_solved)
         follower.start()
         subscriber = session.declare_subscriber(
-            keys.PERCEPT_TARGET, lambda sample: _on_target(follower, sample)
+            keys.PERCEPT_TARGET, typed_callback(Target, lambda target: follower.offer(target.pose))
         )
 
         def cleanup() -> None:
@@ -72,15 +72,6 @@ def run(
         return cleanup
 
     serve("schema", zenoh_cfg, build, stop=stop, duration_secs=duration_secs, ready=ready)
-
-
-def _on_target(follower: Follower, sample: zenoh.Sample) -> None:
-    try:
-        target = decode(sample.payload.to_bytes(), Target)
-    except RequestError as exc:
-        log.warning("ignoring a malformed percept/target: %s", exc.message)
-        return
-    follower.offer(target.pose)
 
 
 def _arm_sender(session: zenoh.Session) -> Callable[[tuple[float, ...]], None]:
