@@ -75,9 +75,12 @@ class IkConfig:
 class PathConfig:
     """Continuous path tracking by warm-started RMRC."""
 
-    # IK settings for every waypoint after the first (warm start, no restarts).
+    # IK settings for every waypoint after the first (warm start, no restarts). The small
+    # null-space step keeps the centring pull from adding joint motion: measured on the bench
+    # paths, 0.03 rad cost 3 % in sum |dq|^2 over rtb's ik_LM, 0.002 matches it (to 0.1 %)
+    # and still leaves larger joint-limit margins than rtb; 0.001 and below lose the margins.
     ik: IkConfig = field(
-        default_factory=lambda: IkConfig(max_iterations=20, restarts=0, max_null_step_rad=0.03)
+        default_factory=lambda: IkConfig(max_iterations=20, restarts=0, max_null_step_rad=0.002)
     )
     # IK settings for the first waypoint (from the seed, with restarts, then centred in the
     # null space so that the rest of the path starts far from the limits).
