@@ -117,16 +117,27 @@ class TemplateConfig:
     sigma_prior_weight: float = 1.0
     # A cluster is active when DistCluster (eq. 23) exceeds this.
     activation: float = 0.05
-    # Threshold delta of eq. 26 on DC_k (about the 1st percentile of known movements' DC).
-    dc_threshold: float = 0.05
-    # Threshold epsilon of eq. 26 on ActPerCluster_k (about the 1st percentile).
-    act_cluster_threshold: float = 0.2
-    # Threshold rho of eq. 26 on ActPerFeature_k (about the 1st percentile).
-    act_feature_threshold: float = 0.2
-    # Beyond the paper: a movement whose DTW distance to a template exceeds this is novel for it.
-    # It is the strongest novelty score measured; 0.22 is the 97th percentile of known gestures'
-    # distances in the $1 leave-one-writer-out runs (README).
-    max_distance: float = 0.22
+    # Threshold delta of eq. 26 on DC_k. Eq. 26 stays the paper's gate but only for gross misfits:
+    # at 0.05 / 0.2 / 0.2 it rejected 1.3 % of known $1 gestures (LOWO), at 0.01 / 0.05 / 0.05
+    # 0.08 %, and the novelty score below detects better (README "How the defaults were chosen").
+    dc_threshold: float = 0.01
+    # Threshold epsilon of eq. 26 on ActPerCluster_k.
+    act_cluster_threshold: float = 0.05
+    # Threshold rho of eq. 26 on ActPerFeature_k.
+    act_feature_threshold: float = 0.05
+    # Beyond the paper: a movement whose DTW distance to a template exceeds this is novel for it,
+    # however far the other labels are (a small library has no near rival). 0.26 is the 99th
+    # percentile of known gestures' distances in the $1 leave-one-writer-out open set (README).
+    max_distance: float = 0.26
+    # Beyond the paper: the novelty score of a label is d^2 / min(d_other, rival_cap_distance),
+    # d its DTW distance, d_other the nearest other label's: the distance scaled by how much
+    # nearer this label is than its rival, so a far match that is also nearly as far from
+    # another label is novel. A label is accepted when its score is at most this. 0.18 is the
+    # 99th percentile of known gestures' scores in the $1 leave-one-writer-out open set (README).
+    max_novelty_score: float = 0.18
+    # The rival distance is capped (a library of one label has no rival at all); with the
+    # defaults sqrt(max_novelty_score * cap) = 0.3 lies above max_distance, which then decides.
+    rival_cap_distance: float = 0.5
     # A labelled sample farther than this from every template of its label starts a new template
     # of that label (several templates cover different writers); nearer ones update the nearest.
     merge_distance: float = 0.15
@@ -142,6 +153,8 @@ class TemplateConfig:
         for name in ("dc_threshold", "act_cluster_threshold", "act_feature_threshold"):
             _check(0 <= getattr(self, name) < 1, f"{name} must be in [0, 1)")
         _check(self.max_distance > 0, "max_distance must be > 0")
+        _check(self.max_novelty_score > 0, "max_novelty_score must be > 0")
+        _check(self.rival_cap_distance > 0, "rival_cap_distance must be > 0")
         _check(self.merge_distance > 0, "merge_distance must be > 0")
         _check(self.max_templates_per_label >= 1, "max_templates_per_label must be >= 1")
 

@@ -2,8 +2,10 @@
 
 Classification (paper steps 4-8): the movement's features are matched by DTW against the cluster
 means of every template at once; the nearest templates (one per label, best first) get the full
-cluster scores of eq. 22-25 along their alignment path; the first whose scores pass eq. 26 and
-whose distance is within ``max_distance`` gives the label. None passing: the movement is novel.
+cluster scores of eq. 22-25 along their alignment path; the first whose scores pass eq. 26, whose
+distance is within ``max_distance`` and whose novelty score ``d^2 / min(d_other, cap)`` (d_other:
+the nearest other label's distance) is within ``max_novelty_score`` gives the label. None
+passing: the movement is novel.
 
 Learning: a labelled movement updates the nearest template of its label when it lies within
 ``merge_distance`` (or the label already has ``max_templates_per_label`` templates), otherwise
@@ -251,22 +253,30 @@ class Library:
 
     def _classify(self, features: FloatArray, dist: FloatArray) -> ClassifyResult:
         tcfg = self.cfg.templates
+        order = np.argsort(dist, kind="stable")
+        rival = _rival_distances(dist, self._label_of, order, cap=tcfg.rival_cap_distance)
+        nearest = self._label_of[order[0]] if len(order) else None
         seen: set[str] = set()
         candidates = []
-        for k in np.argsort(dist, kind="stable"):
+        for k in order:
             tpl = self._templates[k]
             if tpl.label in seen:
                 continue
             seen.add(tpl.label)
             scores = tpl.scores(features, self._align(features, int(k)).path, tcfg)
-            ok = scores.accepted(tcfg) and dist[k] <= tcfg.max_distance
+            d = float(dist[k])
+            ok = (
+                scores.accepted(tcfg)
+                and d <= tcfg.max_distance
+                and d * d <= tcfg.max_novelty_score * rival[tpl.label != nearest]
+            )
             candidates.append(
                 Candidate(
                     tpl.label,
                     scores.dc,
                     scores.act_cluster,
                     scores.act_feature,
-                    float(dist[k]),
+                    d,
                     ok,
                     tpl.template_id,
                 )
@@ -299,3 +309,23 @@ class Library:
         pattern = re.compile(re.escape(prefix) + r"(\d+)$")
         numbers = [int(m.group(1)) for lb in self._labels if (m := pattern.match(lb))]
         return f"{prefix}{max(numbers, default=0) + 1}"
+
+
+def _rival_distances(
+    dist: FloatArray, label_of: NDArray[np.object_], order: NDArray[np.intp], *, cap: float
+) -> tuple[float, float]:
+    """Nearest other label's distance, capped: (for the nearest label, for any other label).
+
+    Args:
+        dist: (K,) distances to the templates.
+        label_of: (K,) their labels.
+        order: (K,) template indices nearest first.
+        cap: upper bound of the returned distances.
+    """
+    if len(order) == 0:
+        return cap, cap
+    first = label_of[order[0]]
+    # The nearest template of another label: for the nearest label it is the rival; for every
+    # other label the rival is the nearest label itself.
+    other = next((dist[k] for k in order if label_of[k] != first), np.inf)
+    return min(float(other), cap), min(float(dist[order[0]]), cap)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from services.library import _fast
-from services.library.config import FeatureConfig, LibraryConfig, MatchConfig
+from services.library.config import FeatureConfig, LibraryConfig, MatchConfig, TemplateConfig
 from services.library.evaluate import Sample, select
 from services.library.library import Library
 
@@ -105,6 +105,32 @@ def test_unknown_gestures_come_back_novel(dollar):
     wrongly = [lib.classify(s.points).novel for s in known[1::2]]
     assert np.mean(novel) >= 0.8
     assert np.mean(wrongly) <= 0.2
+
+
+def _arc(bend: float) -> np.ndarray:
+    """(40, 2) a stroke from (0, 0) to (1, 0) that bulges by ``bend``."""
+    t = np.linspace(0.0, 1.0, 40)
+    return np.column_stack([t, bend * np.sin(np.pi * t)])
+
+
+def test_a_match_about_as_near_to_another_label_is_novel():
+    query, shapes = _arc(0.65), {"flat": _arc(0.45), "round": _arc(1.0)}
+    probe = Library()
+    for label, pts in shapes.items():
+        probe.learn(pts, label)
+    near, rival = probe.classify(query).candidates[:2]
+    cap = TemplateConfig().rival_cap_distance
+    score = near.distance**2 / min(rival.distance, cap)
+    for factor, novel in ((1.01, False), (0.99, True)):
+        tcfg = TemplateConfig(max_novelty_score=factor * score, max_distance=1.0)
+        lib = Library(LibraryConfig(templates=tcfg))
+        for label, pts in shapes.items():
+            lib.learn(pts, label)
+        assert lib.classify(query).novel is novel
+    # Without the rival the same score threshold accepts the same distance.
+    alone = Library(LibraryConfig(templates=TemplateConfig(max_novelty_score=0.99 * score)))
+    alone.learn(shapes[near.label], near.label)
+    assert rival.distance < cap and alone.classify(query).label == near.label
 
 
 def test_learning_without_a_label_names_novel_movements_and_then_recognises_them(letters5):
