@@ -157,3 +157,45 @@ def path(q: Any, t: Any, product: bool, params: Any) -> Any:  # noqa: PLR0917
         k += 1
         out[k, 0], out[k, 1] = i, j
     return out[: k + 1][::-1].copy(), f[n - 1, m - 1]
+
+
+def _jit_exact(fn: Callable[..., Any]) -> Callable[..., Any]:
+    # No fastmath: the cluster scores must equal the numpy code in templates.py.
+    if numba is None:
+        return fn
+    jitted: Callable[..., Any] = numba.njit(cache=True, nogil=True)(fn)
+    return jitted
+
+
+@_jit_exact
+def cluster_scores(  # noqa: PLR0917
+    feats: Any, pairs: Any, pos_mean: Any, angle_sum: Any, pos_m2: Any, ang_m2: Any, prior: Any
+) -> tuple[float, float, float]:
+    """DC, ActPerCluster, ActPerFeature (eq. 22-25) along an alignment path, in one pass.
+
+    Args:
+        feats: (M, 3) movement features.
+        pairs: (L, 2) alignment pairs (feature, cluster).
+        pos_mean: (T, 2) the template's cluster position means.
+        angle_sum: (T, 2) its running (cos, sin) sums.
+        pos_m2: (T,) its summed squared position deviations.
+        ang_m2: (T,) its summed squared angle deviations, radians^2.
+        prior: [w lambda_p^2, w lambda_a^2, w + samples - 1, activation].
+    """
+    per_feature = np.zeros(feats.shape[0])
+    per_cluster = np.zeros(pos_mean.shape[0])
+    two_pi = 2.0 * math.pi
+    for r in range(pairs.shape[0]):
+        i, j = pairs[r, 0], pairs[r, 1]
+        sig_p = math.sqrt((prior[0] + pos_m2[j]) / prior[2])
+        sig_a = math.sqrt((prior[1] + ang_m2[j]) / prior[2])
+        dx = feats[i, 0] - pos_mean[j, 0]
+        dy = feats[i, 1] - pos_mean[j, 1]
+        da = (feats[i, 2] - math.atan2(angle_sum[j, 1], angle_sum[j, 0]) + math.pi) % two_pi
+        da -= math.pi
+        d = math.exp(-(dx * dx + dy * dy) / (2 * sig_p**2) - da * da / (2 * sig_a**2))
+        per_feature[i] = max(per_feature[i], d)
+        per_cluster[j] = max(per_cluster[j], d)
+    m, t = per_feature.shape[0], per_cluster.shape[0]
+    act_f = np.count_nonzero(per_feature > prior[3]) / m
+    return per_feature.sum() / m, np.count_nonzero(per_cluster > prior[3]) / t, act_f

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from services.library import _fast
 from services.library.config import TemplateConfig
 from services.library.features import wrap_angle_rad
 from services.library.smoothing import SplinePath
@@ -116,6 +117,26 @@ class Template:
             cfg: sigmas' prior and the activation threshold.
         """
         pairs = np.asarray(path, dtype=np.intp)
+        if _fast.AVAILABLE:
+            w = cfg.sigma_prior_weight
+            prior = np.array(
+                [
+                    w * cfg.lambda_position**2,
+                    w * cfg.lambda_angle_rad**2,
+                    w + self.samples - 1,
+                    cfg.activation,
+                ]
+            )
+            dc, act_c, act_f = _fast.cluster_scores(
+                np.ascontiguousarray(features, dtype=np.float64),
+                pairs,
+                self.position_mean,
+                self.angle_sum,
+                self.position_m2,
+                self.angle_m2,
+                prior,
+            )
+            return ClusterScores(float(dc), float(act_c), float(act_f))
         i, j = pairs[:, 0], pairs[:, 1]
         sig_p, sig_a = self.sigmas(cfg)
         mu = self.means()

@@ -93,3 +93,23 @@ def test_unique_path_runs_through_the_cluster_means():
     path = tpl.unique_path(40)
     assert path.shape == (40, 2)
     assert np.allclose(path[0], wave()[0, :2]) and np.allclose(path[-1], wave()[-1, :2])
+
+
+def test_compiled_scores_equal_the_numpy_scores(monkeypatch):
+    from services.library import _fast
+
+    if not _fast.AVAILABLE:
+        pytest.skip("numba not installed")
+    cfg = TemplateConfig(activation=0.3)
+    tpl = Template.create(wave(), "w")
+    for s in (0.02, -0.03, 0.05):
+        tpl.update(wave(shift=s), diagonal(16))
+    rng = np.random.default_rng(3)
+    movement = wave(shift=0.04) + rng.normal(0.0, 0.02, (16, 3))
+    path = np.array([[0, 0], [1, 0], *[[k, k - 1] for k in range(2, 16)], [15, 15]])
+    fast = tpl.scores(movement, path, cfg)
+    monkeypatch.setattr(_fast, "AVAILABLE", False)
+    slow = tpl.scores(movement, path, cfg)
+    assert 0.0 < slow.dc < 1.0
+    assert fast.dc == pytest.approx(slow.dc, abs=1e-12)
+    assert (fast.act_cluster, fast.act_feature) == (slow.act_cluster, slow.act_feature)
