@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import json
 import logging
 import sys
@@ -16,7 +15,7 @@ from pathlib import Path
 
 import zenoh
 
-from services.registry import available_services, service_main
+from services.registry import available_services, has_module, service_main
 from shared.rerun_log import RerunSink
 from shared.runtime import stop_on_signals
 from shared.session import DEFAULT_ROUTER
@@ -58,13 +57,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_record(sub)
     _add_demo(sub)
     _add_bench(sub)
-    for module in (
-        "services.robot.commands",
-        "services.library.commands",
-        "services.vision.commands",
-    ):
-        if importlib.util.find_spec(module) is not None:
-            importlib.import_module(module).add_commands(sub)
+    for name in ("robot", "library", "vision"):
+        if has_module(name, "commands"):
+            importlib.import_module(f"services.{name}.commands").add_commands(sub)
     return parser
 
 
@@ -277,7 +272,7 @@ def _run_bench(args: argparse.Namespace) -> int:
     names = [args.name] if args.name else list(BENCHMARKS)
     results: dict[str, object] = {}
     for name in names:
-        if importlib.util.find_spec(f"services.{name}.bench") is None:
+        if not has_module(name, "bench"):
             print(f"imitate bench: {name} has no benchmark yet", file=sys.stderr)
             if args.name:
                 return 1

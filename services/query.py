@@ -51,6 +51,8 @@ def query(
             encoding=zenoh.Encoding.APPLICATION_JSON,
             timeout=timeout_secs,
             target=zenoh.QueryTarget.ALL,
+            # One reply per answering service, e.g. for health/*.
+            consolidation=zenoh.ConsolidationMode.NONE,
         )
         for reply in answers:
             if reply.ok is not None:

@@ -1,7 +1,9 @@
 """Which services exist in this installation, and how each one is started.
 
-A service exists when its package has a Zenoh node (``services/<name>/node.py``); services not yet
-built are simply absent, from ``imitate up`` and from ``imitate serve``.
+A service exists when its package has a Zenoh node (``services/<name>/node.py``) and the
+third-party modules of its extra are installed, so a robot laptop with only
+``pip install '.[robot]'`` sees just the robot. The check reads files and module specs only: it
+imports no service package (their ``__init__`` may need numpy).
 """
 
 from __future__ import annotations
@@ -9,22 +11,34 @@ from __future__ import annotations
 import importlib
 import importlib.util
 from collections.abc import Callable
+from pathlib import Path
 
-from shared import keys
+#: Start order (robot first, vision last) and the top-level modules each service's extra brings.
+REQUIREMENTS: dict[str, tuple[str, ...]] = {
+    "robot": ("serial",),
+    "schema": ("numpy",),
+    "library": ("numpy", "scipy"),
+    "planner": ("numpy",),
+    "vision": ("numpy", "cv2"),
+}
+
+_SERVICES = Path(__file__).resolve().parent
 
 
 def available_services() -> list[str]:
-    """Return the names of the services that can run, in start order (robot first)."""
-    order = ("robot", "schema", "library", "planner", "vision")
-    assert set(order) == set(keys.SERVICE_NAMES)
-    return [name for name in order if _has_node(name)]
+    """Return the names of the services that can run here, in start order."""
+    return [name for name, needs in REQUIREMENTS.items() if _runnable(name, needs)]
 
 
-def _has_node(name: str) -> bool:
-    # find_spec of a submodule imports its parent, which fails for a package not built yet.
-    if importlib.util.find_spec(f"services.{name}") is None:
+def _runnable(name: str, needs: tuple[str, ...]) -> bool:
+    if not (_SERVICES / name / "node.py").is_file():
         return False
-    return importlib.util.find_spec(f"services.{name}.node") is not None
+    return all(importlib.util.find_spec(module) is not None for module in needs)
+
+
+def has_module(name: str, module: str) -> bool:
+    """True when ``services/<name>/<module>.py`` exists and the service can run here."""
+    return name in available_services() and (_SERVICES / name / f"{module}.py").is_file()
 
 
 def service_main(name: str) -> Callable[[list[str] | None], int]:
@@ -35,7 +49,7 @@ def service_main(name: str) -> Callable[[list[str] | None], int]:
     """
     names = available_services()
     if name not in names:
-        raise KeyError(f"no service {name!r}; available: {', '.join(names) or 'none'}")
+        raise KeyError(f"no service {name!r} here; available: {', '.join(names) or 'none'}")
     module = importlib.import_module(f"services.{name}.__main__")
     main: Callable[[list[str] | None], int] = module.main
     return main

@@ -95,23 +95,33 @@ class ServiceRuntime:
             handler if with_key else (lambda request, _key: handler(request))  # type: ignore[assignment, call-arg]
         )
 
+        # Replies go out on the declared key, so that a wildcard query (health/*) gets one
+        # distinct reply per service instead of replies merged under the query's key.
+        reply_key = None if "*" in key else key
+
         def on_query(query: zenoh.Query) -> None:
             if inline:
-                self._answer(query, request_type, call)
+                self._answer(query, request_type, call, reply_key=reply_key)
                 return
             if not self._slots.acquire(blocking=False):
                 with query:
                     self._count(str(query.key_expr), error=True, busy=True)
                     query.reply_err(
-                        RequestError(BUSY, f"{self.service} is busy, try again").payload()
+                        RequestError(BUSY, f"{self.service} is busy, try again").payload(),
+                        encoding=zenoh.Encoding.APPLICATION_JSON,
                     )
                 return
             try:
-                self._pool.submit(self._answer_and_release, query, request_type, call)
+                self._pool.submit(
+                    self._answer_and_release, query, request_type, call, reply_key=reply_key
+                )
             except RuntimeError:  # the pool is shut down: the service is stopping
                 self._slots.release()
                 with query:
-                    query.reply_err(RequestError(BUSY, f"{self.service} is stopping").payload())
+                    query.reply_err(
+                        RequestError(BUSY, f"{self.service} is stopping").payload(),
+                        encoding=zenoh.Encoding.APPLICATION_JSON,
+                    )
 
         self._declared.append(self.session.declare_queryable(key, on_query))
         self._keys.append(key)
@@ -148,9 +158,14 @@ class ServiceRuntime:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
     def _answer_and_release(
-        self, query: zenoh.Query, request_type: type[Any], handler: Callable[[Any, str], Any]
+        self,
+        query: zenoh.Query,
+        request_type: type[Any],
+        handler: Callable[[Any, str], Any],
+        *,
+        reply_key: str | None,
     ) -> None:
-        self._answer(query, request_type, handler, done=self._slots.release)
+        self._answer(query, request_type, handler, reply_key=reply_key, done=self._slots.release)
 
     def _answer(
         self,
@@ -158,6 +173,7 @@ class ServiceRuntime:
         request_type: type[Any],
         handler: Callable[[Any, str], Any],
         *,
+        reply_key: str | None = None,
         done: Callable[[], None] | None = None,
     ) -> None:
         key = str(query.key_expr)
@@ -172,7 +188,8 @@ class ServiceRuntime:
                     done()
             self._count(key, error=not ok)
             if ok:
-                query.reply(query.key_expr, body, encoding=zenoh.Encoding.APPLICATION_JSON)
+                key_out = query.key_expr if reply_key is None else reply_key
+                query.reply(key_out, body, encoding=zenoh.Encoding.APPLICATION_JSON)
             else:
                 query.reply_err(body, encoding=zenoh.Encoding.APPLICATION_JSON)
 
@@ -197,7 +214,7 @@ class ServiceRuntime:
 
 
 class Publisher:
-    """A typed JSON publisher that stamps ``seq`` itself."""
+    """A typed JSON publisher; ``seq`` counts its puts (the next message's number)."""
 
     def __init__(self, session: zenoh.Session, key: str, *, reliable: bool = False) -> None:
         """Declare the publisher; ``reliable`` blocks on congestion instead of dropping."""

@@ -68,15 +68,22 @@ def wait_for_tokens(
 
 @contextmanager
 def watch_token_drop(session: zenoh.Session, name: str) -> Generator[threading.Event, None, None]:
-    """Yield an event set when the ``health/<name>`` token disappears while inside the block."""
+    """Yield an event set when the ``health/<name>`` token disappears while inside the block.
+
+    The subscription is routed before the block starts: it waits for the token to be seen.
+    """
     gone = threading.Event()
+    seen = threading.Event()
 
     def on_sample(sample: zenoh.Sample) -> None:
         if sample.kind == zenoh.SampleKind.DELETE:
             gone.set()
+        else:
+            seen.set()
 
-    sub = session.liveliness().declare_subscriber(f"health/{name}", on_sample)
+    sub = session.liveliness().declare_subscriber(f"health/{name}", on_sample, history=True)
     try:
+        assert seen.wait(10), f"health/{name} is not up"
         yield gone
     finally:
         sub.undeclare()

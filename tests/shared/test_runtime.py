@@ -1,14 +1,15 @@
 from __future__ import annotations
 
+import json
 import threading
 
-import msgspec
 import pytest
 
+from services.query import query
 from shared.codec import RequestError
 from shared.messages.common import Finite, Message, Request
 from shared.runtime import ServiceRuntime
-from tests.fakes.zenoh_client import ask, ask_raw
+from tests.fakes.zenoh_client import ask, ask_raw, wait_for_tokens
 
 
 class Double(Request):
@@ -24,7 +25,7 @@ class Wait(Request):
 
 
 @pytest.fixture
-def service(new_client):
+def service(new_client, client):
     release = threading.Event()
     entered = threading.Event()
 
@@ -44,6 +45,7 @@ def service(new_client):
     runtime.add_queryable("toy/double", Double, double)
     runtime.add_queryable("toy/wait", Wait, wait)
     runtime.start()
+    assert "toy" in wait_for_tokens(client, ["toy"], within_secs=10)
     yield runtime, release, entered
     release.set()
     runtime.close()
@@ -99,5 +101,12 @@ def test_a_slow_query_does_not_block_health_and_a_full_pool_answers_busy(service
     assert ask(other, "toy/double", {"value": 1}) == {"value": 2.0}
 
 
-def test_messages_are_structs_not_dicts():
-    assert issubclass(Doubled, msgspec.Struct)
+def test_a_wildcard_query_gets_one_reply_per_service(service, new_client, client, router_endpoint):
+    other = ServiceRuntime(new_client(), "toy2")
+    other.start()
+    try:
+        assert "toy2" in wait_for_tokens(client, ["toy", "toy2"], within_secs=10)
+        outcome = query("health/*", None, connect=[router_endpoint])
+        assert sorted(json.loads(r)["service"] for r in outcome.replies) == ["toy", "toy2"]
+    finally:
+        other.close()

@@ -6,6 +6,7 @@ import pytest
 import zenoh
 
 from shared.session import ZenohConfig, client_config, make_config, open_session, router_config
+from tests.fakes.zenoh_client import wait_for_tokens
 
 
 def test_multicast_is_off_and_client_waits_for_ever_by_default():
@@ -44,6 +45,10 @@ def test_client_reaches_a_queryable_through_the_router(router_endpoint, new_clie
             query.reply(query.key_expr, b'{"pong": true}')
 
     queryable = server.declare_queryable("test/ping", answer)
+    # The token follows the queryable on the same session: once seen, the queryable is routed.
+    token = server.liveliness().declare_token("health/ping")
+    assert "ping" in wait_for_tokens(user, ["ping"])
     replies = [r.ok.payload.to_bytes() for r in user.get("test/ping", timeout=5) if r.ok]
     queryable.undeclare()
+    token.undeclare()
     assert replies == [b'{"pong": true}']

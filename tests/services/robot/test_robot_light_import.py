@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[3]
 
 PROBE = r"""
@@ -64,3 +66,48 @@ def test_the_blocker_does_block():
         check=False,
     )
     assert out.returncode != 0 and "must not import numpy" in out.stderr
+
+
+CLI_PROBE = r"""
+import sys
+
+BLOCKED = ("numpy", "cv2", "scipy", "rerun", "numba", "PIL", "pyarrow")
+
+class Refuse:
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in BLOCKED:
+            raise ImportError(f"not installed on the robot laptop: {name}")
+        return None
+
+import importlib.util
+real_find_spec = importlib.util.find_spec
+
+def find_spec(name, package=None):
+    if name.split(".")[0] in BLOCKED:
+        return None
+    return real_find_spec(name, package)
+
+importlib.util.find_spec = find_spec
+sys.meta_path.insert(0, Refuse())
+from services.cli import main
+from services.registry import available_services
+print("available:", ",".join(available_services()))
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize(
+    "argv", [["serve", "robot", "--help"], ["sim", "--help"], ["query", "--help"], ["up", "--help"]]
+)
+def test_the_imitate_command_runs_on_a_robot_only_install(argv):
+    out = subprocess.run(
+        [sys.executable, "-c", CLI_PROBE, *argv],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "available: robot\n" in out.stdout
+    assert "usage: imitate" in out.stdout
