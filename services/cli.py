@@ -102,7 +102,12 @@ def _add_up(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         type=RerunSink.parse,
         help="off | save:DIR | connect[:URL] | serve (default off)",
     )
-    up.add_argument("--data-dir", type=Path, help="folder of the library's database")
+    up.add_argument(
+        "--data-dir",
+        type=Path,
+        default=Path("imitate-data"),
+        help="folder of the library's SQLite database (default ./imitate-data)",
+    )
     up.add_argument("--arm", type=Path, help="arm description (project TOML or URDF)")
     up.add_argument("--services", help="comma-separated subset of services to start")
     up.add_argument("--duration-secs", type=float, help="stop after this long")
@@ -248,8 +253,12 @@ def _run_demo(args: argparse.Namespace) -> int:
     from services.demo import DemoConfig, run_demo  # noqa: PLC0415 - keeps --help fast
 
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(levelname)s %(message)s")
-    cfg = DemoConfig(rerun=str(args.rerun), letter=args.letter, data_dir=args.data_dir,
-                     ik_trials=args.ik_trials)  # fmt: skip
+    try:
+        cfg = DemoConfig(rerun=str(args.rerun), letter=args.letter, data_dir=args.data_dir,
+                         ik_trials=args.ik_trials)  # fmt: skip
+    except ValueError as exc:
+        print(f"imitate demo: {exc}", file=sys.stderr)
+        return 2
     summary = run_demo(cfg)
     print("demo: " + ("all stages ran" if not summary.failures else
                       f"{len(summary.failures)} stage(s) failed"))  # fmt: skip

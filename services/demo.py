@@ -30,7 +30,6 @@ import zenoh
 
 from services.registry import available_services
 from services.schema.config import FitConfig
-from services.schema.kinematics import fk
 from services.schema.loader import load_description
 from services.schema.path import fit_path_to_workspace
 from services.supervisor import UpConfig, free_endpoint, run_up
@@ -39,6 +38,9 @@ from shared import keys
 from shared.codec import decode_error, encode
 from shared.messages import RobotState, Target
 from shared.session import client_config, open_session
+
+#: Demonstrations vision plays before it stops publishing (the arm is then free for the rest).
+LOOPS = 4
 
 
 class DemoError(RuntimeError):
@@ -63,6 +65,12 @@ class DemoConfig:
     # Waypoints of the deferred performance sent to the arm.
     perform_waypoints: int = 24
     seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.letter not in LETTERS:
+            raise ValueError(f"letter must be one of {', '.join(LETTERS)}, got {self.letter!r}")
+        if self.demo_frames < 30 or self.ik_trials < 1 or self.writers < 1:
+            raise ValueError("need demo_frames >= 30, ik_trials >= 1 and writers >= 1")
 
 
 @dataclass
@@ -112,7 +120,7 @@ def run_demo(cfg: DemoConfig) -> DemoSummary:
             rerun=cfg.rerun,
             data_dir=cfg.data_dir or Path(scratch),
             log_level="WARNING",
-            extra_args={"vision": ["--num-frames", str(3 * cfg.demo_frames),
+            extra_args={"vision": ["--num-frames", str(LOOPS * cfg.demo_frames),
                                    "--cfg", f"demo_letter:{cfg.letter}",
                                    "--cfg", f"demo_frames:{cfg.demo_frames}"]},
         )  # fmt: skip
@@ -122,11 +130,17 @@ def run_demo(cfg: DemoConfig) -> DemoSummary:
         )
         stack.start()
         try:
-            if not ready.wait(120):
-                raise DemoError("the services did not come up within 120 s")
+            deadline = time.monotonic() + 120
+            while not ready.wait(0.5):
+                if not stack.is_alive() or time.monotonic() > deadline:
+                    raise DemoError("the services did not come up (see their messages above)")
             summary.add(f"stack up on {endpoint}: {', '.join(available_services())}")
             with open_session(client_config([endpoint], timeout_secs=10)) as session:
-                _stages(Client(session), cfg, summary)
+                try:
+                    _stages(Client(session), cfg, summary)
+                finally:
+                    if "watch" in summary.values:
+                        summary.values.pop("watch").close()
         finally:
             stop.set()
             stack.join(30)
@@ -153,38 +167,54 @@ def _stages(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
             summary.fail(f"{name}: {exc}")
 
 
+class _Watch:
+    """Follows percept/target and robot/state while vision plays its demonstrations."""
+
+    def __init__(self, client: Client, *, loop: int, total: int) -> None:
+        self.loop, self.total = loop, total
+        self.targets: dict[int, list[float]] = {}
+        self.states: list[RobotState] = []
+        self.start: int | None = None
+        self.whole = threading.Event()
+        self.finished = threading.Event()
+        self._subs = [
+            client.session.declare_subscriber(keys.PERCEPT_TARGET, self._on_target),
+            client.session.declare_subscriber(keys.ROBOT_STATE, self._on_state),
+        ]
+
+    def _on_target(self, sample: zenoh.Sample) -> None:
+        target = msgspec.json.decode(sample.payload.to_bytes(), type=Target)
+        self.targets[target.seq] = target.pose
+        first = target.seq - (self.loop - 3)
+        # A demonstration is whole when nearly every frame of one loop gave a target.
+        at_loop_end = not self.whole.is_set() and first >= 0 and first % self.loop == 0
+        if at_loop_end and all(first + i in self.targets for i in range(self.loop - 2)):
+            self.start = first
+            self.whole.set()
+        if target.seq >= self.total - 3:
+            self.finished.set()
+
+    def _on_state(self, sample: zenoh.Sample) -> None:
+        self.states.append(msgspec.json.decode(sample.payload.to_bytes(), type=RobotState))
+
+    def close(self) -> None:
+        for sub in self._subs:
+            sub.undeclare()
+        self._subs = []
+
+
 def _watch(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
     """Collect one whole demonstration from percept/target, and the arm following it."""
-    targets: dict[int, list[float]] = {}
-    states: list[RobotState] = []
-    done = threading.Event()
     loop = cfg.demo_frames
-
-    def on_target(sample: zenoh.Sample) -> None:
-        target = msgspec.json.decode(sample.payload.to_bytes(), type=Target)
-        targets[target.seq] = target.pose
-        starts = [s for s in targets if s % loop == 0]
-        if starts and all(s in targets for s in range(min(starts), min(starts) + loop - 2)):
-            done.set()
-
-    def on_state(sample: zenoh.Sample) -> None:
-        states.append(msgspec.json.decode(sample.payload.to_bytes(), type=RobotState))
-
-    subs = [
-        client.session.declare_subscriber(keys.PERCEPT_TARGET, on_target),
-        client.session.declare_subscriber(keys.ROBOT_STATE, on_state),
-    ]
-    try:
-        if not done.wait(3 * loop / 30.0 + 20.0):
-            raise DemoError(f"saw {len(targets)} targets, not one whole demonstration")
-    finally:
-        for sub in subs:
-            sub.undeclare()
-    start = min(s for s in targets if s % loop == 0)
-    path = [targets[s] for s in range(start, start + loop) if s in targets]
+    watch = _Watch(client, loop=loop, total=LOOPS * loop)
+    summary.values["watch"] = watch
+    if not watch.whole.wait(LOOPS * loop / 30.0 + 20.0) or watch.start is None:
+        raise DemoError(f"saw {len(watch.targets)} targets, not one whole demonstration")
+    path = [watch.targets[s] for s in range(watch.start, watch.start + loop) if s in watch.targets]
     summary.values["observed_path"] = path
+    states = list(watch.states)
     moved = _joint_travel_rad(states)
-    summary.add(f"  vision: {len(targets)} targets; one demonstration of {len(path)} frames kept")
+    summary.add(f"  vision: one demonstration of {len(path)} frames kept from percept/target")
     connected = bool(states) and states[-1].connected
     summary.add(
         f"  robot: {len(states)} robot/state messages, connected={connected}, "
@@ -258,14 +288,19 @@ def _recognise(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
                 f"(novel={reply['novel']})")  # fmt: skip
     if label is None:
         raise DemoError("the watched movement was not recognised")
+    watch = summary.values.get("watch")
+    if watch is not None:
+        # Immediate imitation commands the arm until vision's last demonstration has played.
+        watch.finished.wait(LOOPS * cfg.demo_frames / 30.0 + 10.0)
     template = client.ask(keys.library_template(label))["templates"][0]["path"]
-    description = load_description()
-    fitted = fit_path_to_workspace(description, template, FitConfig(mirror=True))
+    # Placing the letter in the workspace is the schema's pure function, run here on the
+    # default arm (the stack's schema serves it too).
+    fitted = fit_path_to_workspace(load_description(), template, FitConfig(mirror=True))
     plan = client.ask(keys.SCHEMA_PATH, {"path": fitted.points_m.tolist()})
     joints = plan["joints"]
     step = max(1, len(joints) // cfg.perform_waypoints)
     waypoints = list(range(0, len(joints), step))
-    errors = _perform(client, [joints[i] for i in waypoints], description)
+    errors = _perform(client, [joints[i] for i in waypoints])
     planned = fitted.points_m[waypoints]
     achieved_m = [math.dist(a, b) for a, b in zip(errors, planned.tolist(), strict=True)]
     summary.values["perform_error_m"] = achieved_m
@@ -276,7 +311,7 @@ def _recognise(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
     )
 
 
-def _perform(client: Client, waypoints: list[list[float]], description: Any) -> list[list[float]]:
+def _perform(client: Client, waypoints: list[list[float]]) -> list[list[float]]:
     """Send each waypoint and wait for the arm to get there; return the tool positions reached."""
     latest: list[RobotState] = []
     arrived = threading.Condition()
@@ -303,7 +338,7 @@ def _perform(client: Client, waypoints: list[list[float]], description: Any) -> 
             with arrived:
                 arrived.wait_for(there, timeout=3.0)
                 joints = latest[0].joints_rad if latest else sent
-            reached.append(list(fk(description, joints).position_m))
+            reached.append(client.ask(keys.SCHEMA_FK, {"joints": list(joints)})["pose"][:3])
     finally:
         sub.undeclare()
     return reached

@@ -22,7 +22,9 @@ from shared import keys
 from shared.session import client_config, open_session
 
 #: What ``imitate record`` keeps when no key is given: the percept and the robot's state.
-DEFAULT_KEYS = ("percept/**", keys.ROBOT_STATE, keys.LIBRARY_EVENTS)
+DEFAULT_KEYS = (keys.PERCEPT_ALL, keys.ROBOT_STATE, keys.LIBRARY_EVENTS)
+#: Where ``record`` counts publications that were not JSON (and so were not kept).
+SKIPPED = "(not JSON, skipped)"
 #: How long replay waits for the subscribers of a key it starts publishing on, seconds.
 MATCH_WAIT_SECS = 1.0
 
@@ -61,13 +63,20 @@ def record(
 
         def on_sample(sample: zenoh.Sample) -> None:
             key = str(sample.key_expr)
-            line = Line(key=key, t=time.time(), payload=msgspec.Raw(sample.payload.to_bytes()))
+            try:
+                # Re-encoded compactly: one publication must stay one line of the file.
+                value = msgspec.json.decode(sample.payload.to_bytes())
+            except msgspec.DecodeError:
+                with lock:
+                    counts[SKIPPED] = counts.get(SKIPPED, 0) + 1
+                return
+            line = Line(key=key, t=time.time(), payload=msgspec.Raw(encoder.encode(value)))
             with lock:
                 if full.is_set():
                     return
                 out.write(encoder.encode(line) + b"\n")
                 counts[key] = counts.get(key, 0) + 1
-                if max_lines is not None and sum(counts.values()) >= max_lines:
+                if max_lines is not None and _kept(counts) >= max_lines:
                     full.set()
                     stop.set()
 
@@ -78,7 +87,11 @@ def record(
             full.set()
             for sub in subs:
                 sub.undeclare()
-    return RecordStats(sum(counts.values()), counts)
+    return RecordStats(_kept(counts), counts)
+
+
+def _kept(counts: dict[str, int]) -> int:
+    return sum(n for key, n in counts.items() if key != SKIPPED)
 
 
 def read_lines(handle: IO[bytes]) -> Iterator[Line]:

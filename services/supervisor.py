@@ -32,6 +32,12 @@ from shared.session import DEFAULT_ROUTER, client_config, open_session, router_c
 log = logging.getLogger("imitate.up")
 
 _PR_SET_PDEATHSIG = 1
+#: Exit code of a service that refused its flags or settings (``shared.service.run_main``).
+BAD_SETTINGS_EXIT = 2
+
+
+class SupervisorError(RuntimeError):
+    """The stack cannot run as configured; the message says which service and why."""
 
 
 @dataclass
@@ -117,6 +123,8 @@ def _loopback(endpoint: str) -> str:
 
 def _child_entry(name: str, argv: list[str]) -> None:
     """Entry point of a spawned service process."""
+    # Ctrl-C reaches the supervisor only, which stops the services in order (no restart storm).
+    os.setpgrp()
     if sys.platform.startswith("linux"):
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
@@ -144,7 +152,12 @@ class Supervisor:
         return {c.name: c.process.pid for c in self.children if c.process and c.process.is_alive()}
 
     def watch(self, timeout_secs: float) -> None:
-        """Wait up to ``timeout_secs`` for a service to die; restart those whose delay is over."""
+        """Wait up to ``timeout_secs`` for a service to die; restart those whose delay is over.
+
+        Raises:
+            SupervisorError: when a service exits with code 2 (its flags or settings are wrong:
+                restarting would fail the same way).
+        """
         now = time.monotonic()
         for child in self.children:
             if child.restart_at is not None and now >= child.restart_at:
@@ -155,6 +168,10 @@ class Supervisor:
         multiprocessing.connection.wait(alive, timeout=timeout_secs)
         for child in self.children:
             if child.restart_at is None and not child.process.is_alive():
+                if child.process.exitcode == BAD_SETTINGS_EXIT:
+                    raise SupervisorError(
+                        f"{child.name} refused its settings (exit code 2); see its message above"
+                    )
                 self._schedule_restart(child)
 
     def stop(self) -> None:
@@ -233,8 +250,12 @@ def run_up(
     sink = rerun_log.RerunSink.parse(cfg.rerun)
     recording = None
     if sink.kind == "serve":
-        recording = rerun_log.open_recording(sink, process="up")
-        sink = rerun_log.RerunSink.parse(f"connect:{rerun_log.DEFAULT_VIEWER_URL}")
+        import rerun as rr  # noqa: PLC0415 - only this sink needs rerun in the supervisor
+
+        recording = rr.RecordingStream(
+            rerun_log.APPLICATION_ID, recording_id=rerun_log.recording_id(), make_default=False
+        )
+        sink = rerun_log.RerunSink("connect", rerun_log.serve(recording))
     elif sink.kind == "save" and Path(sink.target).suffix == ".rrd":
         sink = rerun_log.RerunSink("save", str(Path(sink.target).with_suffix("")))
     zconf = client_config(cfg.connect) if cfg.connect else router_config(cfg.listen)
@@ -248,12 +269,16 @@ def run_up(
             keys.HEALTH_ALL, watch.on_sample, history=True
         )
         supervisor.start()
+        code = 0
         try:
             while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
                 supervisor.watch(0.2)
+        except SupervisorError as exc:
+            log.error("%s; stopping every service", exc)
+            code = 1
         finally:
             watch.stopping = True
             supervisor.stop()
             token_sub.undeclare()
     del recording
-    return 0
+    return code

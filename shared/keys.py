@@ -29,6 +29,7 @@ PERCEPT_DEMONSTRATOR = "percept/demonstrator"
 PERCEPT_TARGET = "percept/target"
 PERCEPT_OBJECTS = "percept/objects"
 PERCEPT_STATE = "percept/state"
+PERCEPT_ALL = "percept/**"
 
 ROBOT_STATE = "robot/state"
 ROBOT_CMD_ARM = "robot/cmd/arm"

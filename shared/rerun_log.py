@@ -83,6 +83,14 @@ def open_recording(sink: RerunSink | str, *, process: str) -> rr.RecordingStream
     elif sink.kind == "connect":
         stream.connect_grpc(sink.target)
     else:
-        url = stream.serve_grpc()
-        rr.serve_web_viewer(connect_to=url, open_browser=False)
+        serve(stream)
     return stream
+
+
+def serve(stream: rr.RecordingStream) -> str:
+    """Serve ``stream`` over gRPC with the web viewer; return the URL others connect to."""
+    import rerun as rr  # noqa: PLC0415 - lazy: rerun is optional for most processes
+
+    url: str = stream.serve_grpc()
+    rr.serve_web_viewer(connect_to=url, open_browser=False)
+    return url

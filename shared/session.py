@@ -42,6 +42,8 @@ class ZenohConfig:
             raise ValueError(f"mode must be router, peer or client, got {self.mode!r}")
         if self.mode == "client" and not self.connect:
             raise ValueError("a client needs at least one connect endpoint")
+        if self.mode == "client" and self.listen:
+            raise ValueError("a client does not listen: use --mode peer or router with --listen")
         for endpoint in [*self.connect, *self.listen]:
             if "/" not in endpoint:
                 raise ValueError(f"endpoint {endpoint!r} lacks a protocol, e.g. tcp/host:7447")

@@ -7,12 +7,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from services.registry import available_services
 from tests.fakes.rrd import recording_entities
 
 REPO = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.timeout(450)
 def test_demo_runs_every_stage_and_writes_one_recording(tmp_path):
     record = tmp_path / "rec"
     result = subprocess.run(

@@ -301,8 +301,8 @@ class RobotServiceConfig:
 
     # The robot and its link.
     robot: PioneerConfig = field(default_factory=PioneerConfig)
-    # Rate of robot/state publications (the contract asks for >= 10 Hz).
-    state_rate_hz: float = 10.0
+    # Rate of robot/state publications (the contract asks for >= 10 Hz; 20 leaves room for jitter).
+    state_rate_hz: float = 20.0
 
     def __post_init__(self) -> None:
         if self.state_rate_hz < 10.0:

@@ -29,6 +29,9 @@ from shared.messages import (
 
 T = TypeVar("T")
 
+#: Largest change that tick rounding alone makes to a joint angle (a tick is ~0.0124 rad).
+ROUNDING_RAD = 0.01
+
 
 class RobotHandlers:
     """Command handlers over a robot that may not be connected (yet, or any more)."""
@@ -55,7 +58,10 @@ class RobotHandlers:
         sent = self._call(lambda: robot.send_action(actions.ArmCommand(asked)))
         assert isinstance(sent, actions.ArmCommand)
         limits = robot.joint_limits_rad()
-        clamped = any(not lo <= q <= hi for q, (lo, hi) in zip(asked, limits, strict=False))
+        outside = any(not lo <= q <= hi for q, (lo, hi) in zip(asked, limits, strict=False))
+        # Ticks round by at most half a tick (~0.006 rad); more means a tick range clamped it.
+        moved = any(abs(a - b) > ROUNDING_RAD for a, b in zip(asked, sent.joints_rad, strict=False))
+        clamped = outside or moved
         return ArmCommanded(joints_rad=list(sent.joints_rad), clamped=clamped)
 
     def gripper(self, request: GripperCommand) -> GripperCommanded:

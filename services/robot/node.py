@@ -156,8 +156,12 @@ def _publish_state(
         except Exception:  # noqa: BLE001 - a driver fault must not stop the state stream
             log.exception("reading the robot failed")
             message = disconnected_state(publisher.seq)
-        publisher.put(message)
-        if view is not None:
-            view.log(message)
-        next_t += period
+        try:
+            publisher.put(message)
+            if view is not None:
+                view.log(message)
+        except Exception:  # noqa: BLE001 - nor may a publishing or logging fault
+            log.exception("publishing robot/state failed")
+        # After a stall, start a new schedule instead of bursting to catch up.
+        next_t = max(next_t + period, time.monotonic())
         halt.wait(max(0.0, next_t - time.monotonic()))

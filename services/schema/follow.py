@@ -80,8 +80,11 @@ class Follower:
             self._thread.join(timeout=2.0)
 
     def _run(self) -> None:
-        while not self._stop.is_set():
+        while True:
             with self._wake:
+                # Checked under the lock that stop() notifies under, so no wake-up is lost.
+                if self._stop.is_set():
+                    return
                 due = self.gate.next_poll_secs()
                 now = time.monotonic()
                 if due is None or due > now:
@@ -91,6 +94,8 @@ class Follower:
             if command is not None:
                 try:
                     self._send(command.joints_rad)
-                except Exception:  # noqa: BLE001 - a robot that is away must not stop following
+                except Exception as exc:  # noqa: BLE001 - an absent robot must not stop following
                     self.failed_sends += 1
-                    log.debug("robot/cmd/arm failed", exc_info=True)
+                    # Say it once, then every 100th time: a robot that is away stays away a while.
+                    if self.failed_sends % 100 == 1:
+                        log.warning("robot/cmd/arm failed %d time(s): %s", self.failed_sends, exc)

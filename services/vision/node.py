@@ -110,16 +110,39 @@ def _loop(
 
         view = VisionView(rec, image_every=cfg.rerun_image_every)
     state = new_state(vision_cfg)
+    count, delay_secs = 0, 0.5
+    while not stop.is_set():
+        try:
+            for image, t_secs in frames(cfg, stop):
+                count += 1
+                _one_frame(
+                    image, t_secs, state, vision_cfg=vision_cfg, publishers=publishers, view=view
+                )
+                if num_frames is not None and count >= num_frames:
+                    return
+            return  # the source ended and does not loop
+        except Exception as exc:  # noqa: BLE001 - a broken source must not take the service down
+            log.warning("the frame source failed (%s); reopening in %.1f s", exc, delay_secs)
+            stop.wait(delay_secs)
+            delay_secs = min(2 * delay_secs, 10.0)
+
+
+def _one_frame(
+    image: Any,
+    t_secs: float,
+    state: Any,
+    *,
+    vision_cfg: VisionConfig,
+    publishers: dict[str, Publisher],
+    view: Any,
+) -> None:
     try:
-        for count, (image, t_secs) in enumerate(frames(cfg, stop), start=1):
-            result = process_frame(image, state, vision_cfg, t_secs=t_secs)
-            publish(result.messages(), publishers)
-            if view is not None:
-                view.log(image, result)
-            if num_frames is not None and count >= num_frames:
-                break
-    except Exception:  # noqa: BLE001 - a broken source must not take the service down
-        log.exception("the frame source failed; vision keeps serving health, publishes nothing")
+        result = process_frame(image, state, vision_cfg, t_secs=t_secs)
+        publish(result.messages(), publishers)
+        if view is not None:
+            view.log(image, result)
+    except Exception:  # noqa: BLE001 - one bad frame must not stop the percept
+        log.exception("frame at %.3f failed; going on with the next", t_secs)
 
 
 def publish(messages: dict[str, dict[str, Any] | None], publishers: dict[str, Publisher]) -> None:

@@ -24,7 +24,10 @@ from tests.fakes.zenoh_client import ask, ask_raw, wait_for_tokens, watch_token_
 
 REPO = Path(__file__).resolve().parents[2]
 SERVICES = available_services()
-pytestmark = pytest.mark.skipif(not SERVICES, reason="no service is built yet")
+pytestmark = [
+    pytest.mark.skipif(not SERVICES, reason="no service is built yet"),
+    pytest.mark.timeout(300),
+]
 
 
 @dataclass
@@ -157,3 +160,17 @@ def test_a_killed_service_is_restarted_and_answers_again(stack: Stack):
         new_pid = ask(session, f"health/{victim}")["pid"]
     assert new_pid != old_pid
     stack.wait_for_line(f"{victim} (pid {old_pid}) exited", within_secs=5)
+
+
+def test_a_service_that_refuses_its_settings_stops_the_stack(tmp_path):
+    if "schema" not in SERVICES:
+        pytest.skip("needs the schema service")
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    result = subprocess.run(
+        [sys.executable, "-m", "services.cli", "up", "--listen", endpoint, "--services", "schema",
+         "--arm", str(tmp_path / "no_such_arm.toml"), "--data-dir", str(tmp_path)],
+        cwd=REPO, capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert result.returncode == 1
+    assert "no_such_arm.toml" in result.stderr
+    assert "schema refused its settings" in result.stderr

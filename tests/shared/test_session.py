@@ -23,7 +23,12 @@ def test_router_listens_where_asked():
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{"mode": "bridge"}, {"mode": "client", "connect": []}, {"connect": ["127.0.0.1:7447"]}],
+    [
+        {"mode": "bridge"},
+        {"mode": "client", "connect": []},
+        {"connect": ["127.0.0.1:7447"]},
+        {"mode": "client", "listen": ["tcp/127.0.0.1:7448"]},
+    ],
 )
 def test_invalid_configs_are_refused(kwargs):
     with pytest.raises(ValueError):

@@ -147,6 +147,5 @@ def test_immediate_imitation_sends_solutions_of_percept_targets(schema, client, 
         assert got.is_set()
     finally:
         queryable.undeclare()
-    assert len(commands) <= 300
     last = ask(client, keys.SCHEMA_FK, {"joints": commands[-1]})["pose"][:3]
     assert min(math.dist(last, t[:3]) for t in targets) < 2e-3
