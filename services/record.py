@@ -19,6 +19,7 @@ import msgspec
 import zenoh
 
 from shared import keys
+from shared.runtime import wait_for_match
 from shared.session import client_config, open_session
 
 #: What ``imitate record`` keeps when no key is given: the percept and the robot's state.
@@ -139,13 +140,7 @@ def _publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
     # A new publisher's first puts go nowhere until its subscribers are known to it; wait a
     # moment for them (a key nobody listens to just waits the moment out).
     publisher = session.declare_publisher(key, encoding=zenoh.Encoding.APPLICATION_JSON)
-    matched = threading.Event()
-    listener = publisher.declare_matching_listener(
-        lambda status: matched.set() if status.matching else None
-    )
-    if not publisher.matching_status.matching:
-        matched.wait(MATCH_WAIT_SECS)
-    listener.undeclare()
+    wait_for_match(publisher, within_secs=MATCH_WAIT_SECS)
     return publisher
 
 

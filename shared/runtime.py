@@ -253,6 +253,58 @@ def typed_callback(
     return on_sample
 
 
+def wait_for_services(session: zenoh.Session, names: list[str], *, within_secs: float) -> set[str]:
+    """Wait until the ``health/<name>`` token of every service in ``names`` is up.
+
+    Services start in any order and a query with no queryable returns nothing at once, so a
+    caller waits for the token first (it follows the service's queryables on its session).
+
+    Returns:
+        The services whose token is up when every one was seen or the time ran out.
+    """
+    seen: set[str] = set()
+    done = threading.Event()
+    lock = threading.Lock()
+
+    def on_sample(sample: zenoh.Sample) -> None:
+        name = str(sample.key_expr).rsplit("/", 1)[-1]
+        with lock:
+            if sample.kind == zenoh.SampleKind.PUT:
+                seen.add(name)
+            else:
+                seen.discard(name)
+            if set(names) <= seen:
+                done.set()
+
+    sub = session.liveliness().declare_subscriber(keys.HEALTH_ALL, on_sample, history=True)
+    try:
+        done.wait(within_secs)
+    finally:
+        sub.undeclare()  # type: ignore[no-untyped-call]
+    with lock:
+        return set(seen)
+
+
+def wait_for_match(publisher: zenoh.Publisher, *, within_secs: float) -> bool:
+    """Wait until ``publisher`` has a matching subscriber; True when it has one.
+
+    A new publisher's first puts go nowhere until its subscribers are known to it.
+    """
+    matched = threading.Event()
+
+    def on_status(status: zenoh.MatchingStatus) -> None:
+        if status.matching:
+            matched.set()
+
+    listener = publisher.declare_matching_listener(on_status)
+    try:
+        # The stubs say bool; zenoh-python 1.10 returns a MatchingStatus: accept either.
+        status: object = publisher.matching_status
+        return bool(getattr(status, "matching", status)) or matched.wait(within_secs)
+    finally:
+        listener.undeclare()  # type: ignore[no-untyped-call]
+
+
 @contextmanager
 def stop_on_signals(stop: threading.Event) -> Generator[threading.Event, None, None]:
     """Set ``stop`` on SIGTERM or SIGINT while inside the block (main thread only)."""

@@ -20,7 +20,7 @@ from shared import keys
 from shared.codec import decode
 from shared.messages import Demonstrator, InfoReply, Markers, Objects, Target
 from shared.rerun_log import RerunSink, open_recording
-from shared.runtime import Publisher, ServiceRuntime
+from shared.runtime import Publisher, ServiceRuntime, wait_for_services
 from shared.service import serve
 from shared.session import ZenohConfig
 
@@ -41,15 +41,8 @@ def arm_reach_m(session: zenoh.Session, *, timeout_secs: float) -> float | None:
     Services start in any order, so it waits (up to the timeout) for the schema's liveliness
     token before asking: a query with no queryable would return nothing at once.
     """
-    up = threading.Event()
-    token = session.liveliness().declare_subscriber(
-        keys.health("schema"), lambda _sample: up.set(), history=True
-    )
-    try:
-        if not up.wait(timeout_secs):
-            return None
-    finally:
-        token.undeclare()
+    if "schema" not in wait_for_services(session, ["schema"], within_secs=timeout_secs):
+        return None
     for reply in session.get(keys.SCHEMA_INFO, timeout=timeout_secs):
         if reply.ok is not None:
             return decode(reply.ok.payload.to_bytes(), InfoReply).reach_m

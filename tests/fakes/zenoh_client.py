@@ -10,6 +10,9 @@ from typing import Any
 
 import zenoh
 
+from shared.runtime import wait_for_match as runtime_wait_for_match
+from shared.runtime import wait_for_services
+
 
 def ask(session: zenoh.Session, key: str, payload: Any = None, *, timeout_secs: float = 5.0) -> Any:
     """Query ``key`` and return the decoded JSON reply; raise AssertionError on error or none.
@@ -39,31 +42,11 @@ def ask_raw(
 def wait_for_tokens(
     session: zenoh.Session, names: list[str], *, within_secs: float = 30.0
 ) -> set[str]:
-    """Wait until the ``health/<name>`` liveliness token of every service in ``names`` is up.
+    """Wait until the ``health/<name>`` token of every service in ``names`` is up.
 
     Returns the names seen; the caller asserts on them.
     """
-    seen: set[str] = set()
-    done = threading.Event()
-    lock = threading.Lock()
-
-    def on_sample(sample: zenoh.Sample) -> None:
-        name = str(sample.key_expr).rsplit("/", 1)[-1]
-        with lock:
-            if sample.kind == zenoh.SampleKind.PUT:
-                seen.add(name)
-            else:
-                seen.discard(name)
-            if set(names) <= seen:
-                done.set()
-
-    sub = session.liveliness().declare_subscriber("health/*", on_sample, history=True)
-    try:
-        done.wait(within_secs)
-    finally:
-        sub.undeclare()
-    with lock:
-        return set(seen)
+    return wait_for_services(session, names, within_secs=within_secs)
 
 
 @contextmanager
@@ -91,16 +74,4 @@ def watch_token_drop(session: zenoh.Session, name: str) -> Generator[threading.E
 
 def wait_for_match(publisher: zenoh.Publisher, *, within_secs: float = 10.0) -> bool:
     """Wait until ``publisher`` has a matching subscriber (its first puts would be dropped)."""
-    matched = threading.Event()
-
-    def on_status(status: zenoh.MatchingStatus) -> None:
-        if status.matching:
-            matched.set()
-
-    listener = publisher.declare_matching_listener(on_status)
-    try:
-        if publisher.matching_status.matching:
-            return True
-        return matched.wait(within_secs)
-    finally:
-        listener.undeclare()
+    return runtime_wait_for_match(publisher, within_secs=within_secs)
