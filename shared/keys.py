@@ -23,6 +23,9 @@ ACTIONS_PLAN = "actions/plan"
 ACTIONS_LEARN = "actions/learn"
 ACTIONS_EXECUTE = "actions/execute"
 ACTIONS_STATUS = "actions/status"
+ACTIONS_COMPLEX = "actions/complex"
+ACTIONS_EXPORT = "actions/export"
+ACTIONS_IMPORT = "actions/import"
 
 PERCEPT_MARKERS = "percept/markers"
 PERCEPT_DEMONSTRATOR = "percept/demonstrator"
@@ -48,6 +51,11 @@ def health(service: str) -> str:
     if not service or "/" in service or "*" in service:
         raise ValueError(f"service name must be one plain chunk, got {service!r}")
     return f"{HEALTH_PREFIX}/{service}"
+
+
+def actions_complex(name: str) -> str:
+    """Return the key of one stored complex action, ``actions/complex/<name>``."""
+    return f"{ACTIONS_COMPLEX}/{name}"
 
 
 def library_template(label: str) -> str:

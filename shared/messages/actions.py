@@ -1,69 +1,187 @@
-"""Messages of the planner: ``actions/plan``, ``actions/learn``, ``actions/execute``."""
+"""Messages of the planner: ``actions/plan|learn|execute|status``, the complex-action library.
+
+A state is a mapping from ``object.property`` names to values (DESIGN: stage 3): enumerable
+(``true``, ``"open"``) or measurable (numbers, with the unit in the name: ``distance_m``).
+"""
 
 from __future__ import annotations
 
+from typing import Annotated, Literal
+
 import msgspec
 
-from shared.messages.common import Label, Message, Request, Stamped, StateValue
+from shared.messages.common import Finite, Label, Message, Request, Stamped
 
-State = dict[str, StateValue]
+#: ``object.property`` in lower-case identifiers, e.g. ``fridge_handle.door``, ``agent.gripper``.
+StateName = Annotated[
+    str, msgspec.Meta(max_length=64, pattern=r"^[a-z][a-z0-9_]*\.[a-z][a-z0-9_]*$")
+]
+#: A value a client may send: a boolean, a finite number or a short word.
+WireValue = bool | int | Finite | Annotated[str, msgspec.Meta(min_length=1, max_length=64)]
+#: One snapshot: at most 512 values.
+State = Annotated[dict[StateName, WireValue], msgspec.Meta(max_length=512)]
+#: Object instances and their machine types, for names that do not give their type.
+Objects = Annotated[
+    dict[Label, Annotated[str, msgspec.Meta(max_length=64)]], msgspec.Meta(max_length=64)
+]
+SearchName = Literal["astar", "bfs"]
 
 
 class PlanRequest(Request):
-    """``actions/plan`` request: a start state and a goal, or a task of the action library."""
+    """``actions/plan``: a start state and a goal, or a task of the action library."""
 
     state: State | None = None
     goal: State | None = None
     task: Label | None = None
+    objects: Objects | None = None
+    search: SearchName = "astar"
 
     def __post_init__(self) -> None:
-        if self.task is None and (self.state is None or self.goal is None):
-            raise ValueError("send either {'task': name} or both 'state' and 'goal'")
+        if (self.task is None) == (self.goal is None):
+            raise ValueError("send either {'task': name} or a 'goal' (and a 'state')")
+
+
+class MotorStep(Message):
+    """One call of an action's motor side: the key and its parameters."""
+
+    key: str
+    params: dict[str, bool | int | float | str]
 
 
 class PlanStep(Message):
-    """One primitive action of a plan, with the conditions it needs and makes true."""
+    """One primitive action, with the conditions it needs and makes true."""
 
     action: str
+    #: The object acted on; empty for the agent's own actions (OpenGripper, Home).
     object: str
-    pre: State
-    post: State
+    pre: dict[str, bool | int | float | str]
+    post: dict[str, bool | int | float | str]
+    motor: list[MotorStep] = msgspec.field(default_factory=list)
+    #: Longest the post-conditions may take to hold when it is carried out, seconds.
+    watchdog_secs: float = 10.0
 
 
 class PlanReply(Message):
-    """``actions/plan`` reply."""
+    """``actions/plan`` reply: a shortest plan, or why there is none."""
 
     found: bool
     plan: list[PlanStep]
+    #: Empty when found; else why not (no plan, or the search's state limit).
+    reason: str = ""
+    search: str = "astar"
+    #: Object instances the plan involves, with their types.
+    objects: dict[str, str] = msgspec.field(default_factory=dict)
 
 
 class ActionLearnRequest(Request):
-    """``actions/learn`` request: a demonstration as a sequence of abstract states."""
+    """``actions/learn``: a demonstration as a sequence of abstract states, oldest first."""
 
     name: Label
-    demonstration: list[State] = msgspec.field(default_factory=list)
-
-    def __post_init__(self) -> None:
-        if len(self.demonstration) < 2:
-            raise ValueError("a demonstration needs at least two states, before and after")
+    demonstration: Annotated[list[State], msgspec.Meta(min_length=2, max_length=10000)]
+    objects: Objects | None = None
 
 
-class ActionLearnReply(Message):
-    """``actions/learn`` reply: the complex action learnt."""
+class Link(Message):
+    """A condition of one step that an earlier step (or the initial state, -1) makes true."""
+
+    from_step: int
+    to_step: int
+    condition: str
+
+
+class Explanation(Message):
+    """How one observed change was explained (the paper's three cases)."""
+
+    index: int
+    #: ``contained`` (case 1) or ``extended`` (case 2: values added to the observed state).
+    case: str
+    actions: list[str]
+    added: dict[str, bool | int | float | str]
+    #: Action sequences tried first and discarded (case 3: their prediction missed).
+    discarded: list[str]
+
+
+class ComplexAction(Message):
+    """A complex action: steps linked by their conditions, from an initial state to a goal."""
 
     name: str
     steps: list[PlanStep]
+    initial: dict[str, bool | int | float | str]
+    goal: dict[str, bool | int | float | str]
+    objects: dict[str, str]
+    links: list[Link]
+    explained: list[Explanation] = msgspec.field(default_factory=list)
+    #: Observed states that changed nothing, and the steps before minimising.
+    unchanged: int = 0
+    observed_steps: int = 0
+    created_t: float = 0.0
+
+
+class ActionLearnReply(ComplexAction):
+    """``actions/learn`` reply: the learnt complex action, stored before the reply."""
+
+    #: True when a complex action of that name was there before and is replaced.
+    replaced: bool = False
+
+
+class ComplexSummary(Message):
+    """One entry of ``actions/complex``."""
+
+    name: str
+    steps: list[str]
+    goal: dict[str, bool | int | float | str]
+    created_t: float
+
+
+class ComplexListReply(Message):
+    """``actions/complex`` reply: every stored complex action."""
+
+    actions: list[ComplexSummary]
+
+
+class ActionsExportReply(Message):
+    """``actions/export`` reply: every complex action as one JSON document."""
+
+    json: str
+    actions: int
+
+
+class ActionsImportRequest(Request):
+    """``actions/import``: complex actions from ``actions/export``."""
+
+    json: Annotated[str, msgspec.Meta(max_length=16_000_000)]
+    replace: bool = False
+
+
+class ActionsImportReply(Message):
+    """``actions/import`` reply."""
+
+    imported: int
+    actions: int
 
 
 class ExecuteRequest(Request):
-    """``actions/execute`` request; ``rehearse`` runs it in the planner's model only."""
+    """``actions/execute``: a complex action (or a task) by name; ``rehearse``: model only."""
 
     name: Label
     rehearse: bool = False
+    #: Where a rehearsal starts (default: the complex action's initial state).
+    state: State | None = None
+
+
+class RehearsedStep(Message):
+    """One step of a rehearsal and the state the direct function predicts after it."""
+
+    step: int
+    action: str
+    object: str
+    #: True for a step the inverse function added to meet the next step's pre-conditions.
+    bridged: bool
+    state: dict[str, bool | int | float | str]
 
 
 class ExecuteReply(Message):
-    """``actions/execute`` reply: how the execution ended."""
+    """``actions/execute`` reply: how the execution (or rehearsal) ended."""
 
     name: str
     success: bool
@@ -71,6 +189,8 @@ class ExecuteReply(Message):
     retries: int
     replans: int
     reason: str
+    rehearsed: bool = False
+    predicted: list[RehearsedStep] = msgspec.field(default_factory=list)
 
 
 class ActionStatus(Stamped):
@@ -80,5 +200,5 @@ class ActionStatus(Stamped):
     step: int
     action: str
     object: str
-    #: ``running``, ``done``, ``failed``, ``retrying`` or ``replanning``.
+    #: ``running``, ``done``, ``failed``, ``retrying``, ``replanning`` or ``rehearsed``.
     status: str

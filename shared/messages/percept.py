@@ -95,6 +95,9 @@ class Objects(Stamped):
 
 
 class StateSnapshot(Stamped):
-    """``percept/state``: an abstract snapshot of the environment (stage 3)."""
+    """``percept/state``: an abstract snapshot of the environment and an agent (stage 3)."""
 
     state: dict[str, StateValue]
+    #: ``demonstrator`` (environment-demonstrator, while observing) or ``robot``
+    #: (environment-robot, while performing): the two readings of the paper's Table 1.
+    reading: str = "demonstrator"

@@ -1,0 +1,58 @@
+"""Configuration of the planner: machines, rules and tasks, search, the state generator."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+SEARCH_NAMES = ("astar", "bfs")
+
+
+def _check(ok: bool, message: str) -> None:
+    if not ok:
+        raise ValueError(message)
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Where the action library is, how plans are searched, how states are generated."""
+
+    # Folder of the machine files (one per object type, and agent.toml); empty: the built-in.
+    machines_dir: str = ""
+    # The state generator's rules; empty: the built-in rules.toml.
+    rules_path: str = ""
+    # The named tasks; empty: the built-in tasks.toml.
+    tasks_path: str = ""
+    # SQLite file of the learnt complex actions; empty: in memory (``--data-dir`` sets it).
+    db_path: str = ""
+    # The inverse function's search: "astar" (factored heuristic) or "bfs"; both optimal.
+    search: str = "astar"
+    # States one search may generate before it gives up (bounds a query's answer time).
+    max_states: int = 500_000
+    # Snapshots kept in the percept history (the rules look back over them).
+    history: int = 64
+    # Snapshots are published at most this often, hertz (at the percepts' rate when slower).
+    state_rate_hz: float = 20.0
+    # A percept older than this is not used for a snapshot, seconds.
+    stale_secs: float = 1.0
+    # The demonstrator's arm length (shoulder to wrist), metres: the scale of the
+    # environment-demonstrator reading, whose percepts are in pixels.
+    demonstrator_arm_m: float = 0.6
+    # Where the robot's camera is in the arm base frame (x forward, y left, z up), metres,
+    # for object positions given in the camera frame (x right, y down, z forward).
+    camera_in_arm_m: tuple[float, float, float] = (0.1, 0.0, -0.05)
+    # Where the arm base is on the robot (x forward, y left, z up), metres; schema/info's
+    # mount replaces it once known.
+    arm_in_robot_m: tuple[float, float, float] = (0.105, 0.0, 0.3185)
+    # Object instances and their types, as vision names them.
+    objects: tuple[tuple[str, str], ...] = (
+        ("fridge_handle", "fridge_handle"),
+        ("cylinder", "cylinder"),
+    )
+
+    def __post_init__(self) -> None:
+        _check(self.search in SEARCH_NAMES, f"search must be one of {SEARCH_NAMES}")
+        _check(self.max_states >= 100, "max_states must be >= 100")
+        _check(self.history >= 4, "history must be >= 4")
+        _check(self.state_rate_hz > 0, "state_rate_hz must be > 0")
+        _check(self.stale_secs > 0, "stale_secs must be > 0")
+        _check(self.demonstrator_arm_m > 0, "demonstrator_arm_m must be > 0")

@@ -1,0 +1,217 @@
+"""The state generator: abstract snapshots from percepts, robot state and the percept history.
+
+One generator serves both readings of the paper's Table 1: environment-demonstrator while
+observing (the hand is the demonstrator's wrist, the base its shoulder) and environment-robot
+while performing (the hand is the gripper, the base the arm's base). What differs is only the
+:class:`Reading` it is given; the rules (``rules.toml``) are the same.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import tomllib
+from collections import deque
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from services.planner.machines import Machine
+from services.planner.rules import RuleError, Scope, UnknownValueError, compile_rule, evaluate
+from services.planner.values import Value
+
+RULES_FILE = Path(__file__).resolve().parent / "rules.toml"
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ObjectReading:
+    """One object in one percept."""
+
+    name: str
+    visible: bool
+    #: Where it is, metres, in a frame fixed in the world; None when not known.
+    position_m: Vec3 | None = None
+
+
+@dataclass(frozen=True)
+class Reading:
+    """What one snapshot is made from."""
+
+    t_secs: float
+    objects: tuple[ObjectReading, ...]
+    #: The hand (gripper tip or wrist) and the agent's base (arm base or shoulder), metres,
+    #: in the same world-fixed frame (odometry, or the still camera's image plane).
+    hand_m: Vec3 | None = None
+    base_m: Vec3 | None = (0.0, 0.0, 0.0)
+    #: How far the hand reaches from the base, metres.
+    reach_m: float = 0.48
+    #: Whether the gripper is closed; None where it cannot be seen (a demonstrator's hand).
+    gripper_closed: bool | None = None
+
+
+@dataclass(frozen=True)
+class Rule:
+    """One compiled rule."""
+
+    name: str
+    source: str
+    types: tuple[str, ...] = ()
+    publish: bool = True
+    doc: str = ""
+    tree: object = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class RuleSet:
+    """The rules and their parameters."""
+
+    rules: tuple[Rule, ...]
+    params: Mapping[str, float]
+
+
+def load_rules(path: Path = RULES_FILE) -> RuleSet:
+    """Read and compile a rules file.
+
+    Raises:
+        RuleError: the file cannot be read or a rule is invalid (named).
+    """
+    try:
+        with path.open("rb") as handle:
+            doc = tomllib.load(handle)
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise RuleError(f"{path}: {exc}") from exc
+    rules = []
+    for i, raw in enumerate(doc.get("rules", [])):
+        where = f"{path} rules[{i}]"
+        if not isinstance(raw, dict) or not {"name", "value"} <= set(raw):
+            raise RuleError(f"{where}: a rule needs a name and a value")
+        unknown = set(raw) - {"name", "value", "types", "publish", "doc"}
+        if unknown:
+            raise RuleError(f"{where}: unknown fields {sorted(unknown)}")
+        source = str(raw["value"])
+        compile_rule(source.replace("{o}", "o"), where=where)
+        rules.append(Rule(str(raw["name"]), source, tuple(raw.get("types", ())),
+                          bool(raw.get("publish", True)), str(raw.get("doc", ""))))  # fmt: skip
+    params = doc.get("params", {})
+    if not all(isinstance(v, int | float) for v in params.values()):
+        raise RuleError(f"{path}: [params] must be numbers")
+    return RuleSet(tuple(rules), dict(params))
+
+
+def _dist(a: Vec3 | None, b: Vec3 | None) -> float | None:
+    return None if a is None or b is None else math.dist(a, b)
+
+
+class StateGenerator:
+    """Snapshots from readings, one after another, keeping the percept history."""
+
+    def __init__(
+        self,
+        rules: RuleSet,
+        machines: Mapping[str, Machine],
+        objects: Mapping[str, str],
+        *,
+        history: int = 64,
+    ) -> None:
+        """Generate snapshots of ``objects`` (name -> type) with ``rules``."""
+        self.rules = rules
+        self.objects = dict(objects)
+        self._params = {
+            f"{o}.{k}": float(v) for o, t in objects.items() for k, v in machines[t].params.items()
+        }
+        self._compiled = self._expand()
+        self.history: deque[dict[str, Value]] = deque(maxlen=history)
+        self._first_seen: dict[str, Vec3] = {}
+
+    def _expand(self) -> list[tuple[str, bool, ast.expr]]:
+        out: list[tuple[str, bool, ast.expr]] = []
+        for rule in self.rules.rules:
+            if "{o}" not in rule.name:
+                out.append((rule.name, rule.publish, compile_rule(rule.source, where=rule.name)))
+                continue
+            for obj, mtype in self.objects.items():
+                if not rule.types or mtype in rule.types:
+                    name, source = rule.name.replace("{o}", obj), rule.source.replace("{o}", obj)
+                    out.append((name, rule.publish, compile_rule(source, where=name)))
+        return out
+
+    def update(self, reading: Reading) -> dict[str, Value]:
+        """The snapshot of ``reading``; it joins the history."""
+        now = self.measure(reading)
+        scope = Scope(now, {**self.rules.params, **self._params}, list(self.history),
+                      list(self.objects))  # fmt: skip
+        snapshot: dict[str, Value] = {}
+        for name, publish, tree in self._compiled:
+            try:
+                value = evaluate(tree, scope)
+            except (UnknownValueError, ArithmeticError, TypeError, ValueError):
+                continue
+            now[name] = value
+            if publish:
+                snapshot[name] = value
+        self.history.append(now)
+        return snapshot
+
+    def measure(self, reading: Reading) -> dict[str, Value]:
+        """The measured values of one reading (see ``rules.toml``)."""
+        now: dict[str, Value] = {"t_secs": reading.t_secs, "agent.reach_m": reading.reach_m}
+        if reading.gripper_closed is not None:
+            now["agent.gripper_closed"] = reading.gripper_closed
+        _put_xyz(now, "hand", reading.hand_m)
+        past = self._past(int(self.rules.params.get("window", 3)))
+        hand_moved = _moved(past, "hand", reading.hand_m)
+        if hand_moved is not None and past is not None:
+            now["hand.speed_mps"] = math.hypot(*hand_moved) / max(1e-6, _dt(past, reading))
+        for obj in reading.objects:
+            if obj.name not in self.objects:
+                continue
+            now[f"{obj.name}.seen"] = obj.visible
+            p = obj.position_m if obj.visible else None
+            if p is None:
+                continue
+            _put_xyz(now, obj.name, p)
+            first = self._first_seen.setdefault(obj.name, p)
+            now[f"{obj.name}.moved_m"] = math.dist(first, p)
+            for key, value in ((f"{obj.name}.range_m", _dist(p, reading.base_m)),
+                               (f"{obj.name}.distance_m", _dist(p, reading.hand_m))):  # fmt: skip
+                if value is not None:
+                    now[key] = value
+            moved = _moved(past, obj.name, p)
+            if moved is not None and past is not None:
+                now[f"{obj.name}.speed_mps"] = math.hypot(*moved) / max(1e-6, _dt(past, reading))
+                if hand_moved is not None:
+                    now[f"{obj.name}.apart_m"] = math.dist(moved, hand_moved)
+        return now
+
+    def _past(self, window: int) -> dict[str, Value] | None:
+        return self.history[-window] if len(self.history) >= window else None
+
+
+def _put_xyz(now: dict[str, Value], prefix: str, p: Vec3 | None) -> None:
+    if p is not None:
+        now[f"{prefix}.x_m"], now[f"{prefix}.y_m"], now[f"{prefix}.z_m"] = p
+
+
+def _xyz(snapshot: Mapping[str, Value], prefix: str) -> Vec3 | None:
+    try:
+        return (float(snapshot[f"{prefix}.x_m"]), float(snapshot[f"{prefix}.y_m"]),
+                float(snapshot[f"{prefix}.z_m"]))  # fmt: skip
+    except KeyError:
+        return None
+
+
+def _moved(past: Mapping[str, Value] | None, prefix: str, p: Vec3 | None) -> Vec3 | None:
+    before = None if past is None else _xyz(past, prefix)
+    if before is None or p is None:
+        return None
+    return (p[0] - before[0], p[1] - before[1], p[2] - before[2])
+
+
+def _dt(past: Mapping[str, Value], reading: Reading) -> float:
+    return reading.t_secs - float(past["t_secs"])
+
+
+def objects_in(readings: Sequence[Reading]) -> list[str]:
+    """Every object name the readings mention, first-seen order."""
+    return list(dict.fromkeys(o.name for r in readings for o in r.objects))

@@ -1,0 +1,215 @@
+"""The planner's query handlers (no Zenoh here): contract requests in, contract replies out."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+
+from services.planner.actions import Action, Task
+from services.planner.learning import LearnError, learn
+from services.planner.library import ActionLibrary
+from services.planner.rehearsal import Rehearsal, rehearse
+from services.planner.search import SearchLimitError, plan
+from services.planner.store import ActionStore, from_json, to_json
+from services.planner.values import fact
+from services.planner.wire import complex_action, ground_steps, plan_step, state_values
+from shared.codec import BAD_REQUEST, NOT_FOUND, UNREACHABLE, RequestError
+from shared.messages import (
+    ActionLearnReply,
+    ActionLearnRequest,
+    ActionsExportReply,
+    ActionsImportReply,
+    ActionsImportRequest,
+    ActionStatus,
+    ComplexAction,
+    ComplexListReply,
+    ComplexSummary,
+    ExecuteReply,
+    ExecuteRequest,
+    PlanReply,
+    PlanRequest,
+    RehearsedStep,
+)
+
+#: Called with each plan found (its steps) and each status of an execution or rehearsal.
+OnPlan = Callable[[str, list[Action]], None]
+OnStatus = Callable[[ActionStatus], None]
+
+
+class PlannerHandlers:
+    """``actions/*`` over one action library and one store of complex actions."""
+
+    def __init__(
+        self,
+        library: ActionLibrary,
+        store: ActionStore,
+        *,
+        max_states: int = 500_000,
+        on_plan: OnPlan | None = None,
+        on_status: OnStatus | None = None,
+    ) -> None:
+        """Serve ``library``; learnt complex actions go to ``store``."""
+        self.library = library
+        self.domain = library.domain
+        self.store = store
+        self.max_states = max_states
+        self._on_plan = on_plan or (lambda _name, _steps: None)
+        self._on_status = on_status or (lambda _status: None)
+        self._seq = 0
+        self._lock = threading.Lock()
+
+    def plan(self, request: PlanRequest) -> PlanReply:
+        """``actions/plan``: a shortest plan for a task, or from a state to a goal."""
+        task, objects = self._task(request)
+        try:
+            found = plan(task, search=request.search, max_states=self.max_states)
+        except SearchLimitError as exc:
+            return PlanReply(found=False, plan=[], reason=str(exc), search=request.search,
+                             objects=objects)  # fmt: skip
+        if found is None:
+            reason = "no sequence of actions reaches the goal from this state"
+            return PlanReply(found=False, plan=[], reason=reason, search=request.search,
+                             objects=objects)  # fmt: skip
+        self._on_plan(request.task or "plan", found)
+        return PlanReply(found=True, plan=[plan_step(a) for a in found], search=request.search,
+                         objects=objects)  # fmt: skip
+
+    def _task(self, request: PlanRequest) -> tuple[Task, dict[str, str]]:
+        if request.task is not None:
+            if request.state is not None or request.objects is not None:
+                raise RequestError(BAD_REQUEST, "task: send a task alone, or a state and a goal")
+            try:
+                return self.library.task(request.task)
+            except KeyError as exc:
+                raise RequestError(NOT_FOUND, f"task: {exc.args[0]}") from exc
+        assert request.goal is not None  # the request's own check
+        try:
+            return self.domain.task(request.state or {}, request.goal, request.objects)
+        except ValueError as exc:
+            raise RequestError(BAD_REQUEST, str(exc)) from exc
+
+    def learn(self, request: ActionLearnRequest) -> ActionLearnReply:
+        """``actions/learn``: learn and store a complex action; durable when it replies."""
+        try:
+            learnt = learn(self.domain, request.demonstration, objects=request.objects)
+        except LearnError as exc:
+            raise RequestError(BAD_REQUEST, str(exc)) from exc
+        stored = complex_action(request.name, learnt, created_t=time.time())
+        replaced = self.store.put(stored)
+        self._on_plan(request.name, list(learnt.steps))
+        fields = {f: getattr(stored, f) for f in stored.__struct_fields__}
+        return ActionLearnReply(**fields, replaced=replaced)
+
+    def list_complex(self, _request: object) -> ComplexListReply:
+        """``actions/complex``: every stored complex action."""
+        return ComplexListReply(
+            actions=[
+                ComplexSummary(
+                    name=a.name,
+                    steps=[f"{s.action}({s.object})" for s in a.steps],
+                    goal=a.goal,
+                    created_t=a.created_t,
+                )  # fmt: skip
+                for a in self.store.all()
+            ]
+        )
+
+    def get_complex(self, name: str) -> ComplexAction:
+        """``actions/complex/<name>``: one stored complex action."""
+        found = self.store.get(name)
+        if found is None:
+            raise RequestError(NOT_FOUND, f"no complex action named {name!r}")
+        return found
+
+    def export(self, _request: object) -> ActionsExportReply:
+        """``actions/export``: every complex action as JSON text."""
+        actions = self.store.all()
+        return ActionsExportReply(json=to_json(actions), actions=len(actions))
+
+    def import_(self, request: ActionsImportRequest) -> ActionsImportReply:
+        """``actions/import``: add (or replace with) exported complex actions."""
+        try:
+            actions = from_json(request.json)
+            for action in actions:
+                ground_steps(self.domain, action)
+        except ValueError as exc:
+            raise RequestError(BAD_REQUEST, f"json: {exc}") from exc
+        self.store.put_many(actions, replace=request.replace)
+        return ActionsImportReply(imported=len(actions), actions=self.store.count())
+
+    def execute(self, request: ExecuteRequest) -> ExecuteReply:
+        """``actions/execute``: rehearse a complex action (or a task's plan) in the model."""
+        if not request.rehearse:
+            raise RequestError(
+                UNREACHABLE,
+                "execution on the robot is not built yet; send rehearse: true to run the "
+                "complex action in the model",
+            )
+        steps, init, goal, objects = self._executable(request)
+        result = rehearse(self.domain, steps, init, goal=goal, objects=objects)
+        self._report(request.name, result)
+        done = sum(1 for r in result.steps if not r.bridged)
+        return ExecuteReply(
+            name=request.name,
+            success=result.success,
+            steps_done=done,
+            retries=0,
+            replans=sum(1 for r in result.steps if r.bridged),
+            reason=result.reason,
+            rehearsed=True,
+            predicted=[
+                RehearsedStep(
+                    step=r.step,
+                    action=r.action.name,
+                    object=r.action.object,
+                    bridged=r.bridged,
+                    state=state_values(r.state, self.domain, objects),
+                )  # fmt: skip
+                for r in result.steps
+            ],
+        )
+
+    def _executable(
+        self, request: ExecuteRequest
+    ) -> tuple[list[Action], frozenset[str], frozenset[str], dict[str, str]]:
+        stored = self.store.get(request.name)
+        if stored is not None:
+            objects = dict(stored.objects)
+            try:
+                steps = ground_steps(self.domain, stored)
+            except ValueError as exc:
+                raise RequestError(BAD_REQUEST, str(exc)) from exc
+            start, goal = dict(stored.initial), stored.goal
+        elif request.name in self.library.tasks:
+            task, objects = self.library.task(request.name)
+            steps = plan(task, max_states=self.max_states) or []
+            start, goal = {}, dict(self.library.tasks[request.name].goal)
+            start = state_values(task.init, self.domain, objects)
+        else:
+            raise RequestError(NOT_FOUND, f"no complex action or task named {request.name!r}")
+        if request.state is not None:
+            try:
+                self.domain.check(request.state, field="state", objects=objects)
+            except ValueError as exc:
+                raise RequestError(BAD_REQUEST, str(exc)) from exc
+            start |= self.domain.planned(request.state, objects)
+        init = frozenset(fact(n, v) for n, v in start.items())
+        return steps, init, frozenset(fact(n, v) for n, v in goal.items()), objects
+
+    def _report(self, name: str, result: Rehearsal) -> None:
+        for r in result.steps:
+            with self._lock:
+                seq = self._seq
+                self._seq += 1
+            self._on_status(
+                ActionStatus(
+                    t=time.time(),
+                    seq=seq,
+                    name=name,
+                    step=r.step,
+                    action=r.action.name,
+                    object=r.action.object,
+                    status="rehearsed",
+                )  # fmt: skip
+            )

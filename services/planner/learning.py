@@ -1,0 +1,212 @@
+"""Learning a complex action from a demonstration (paper, Figure 7 and its three cases).
+
+Each change between two observed states is a goal; the inverse function (a shortest plan)
+explains it, searched first in the machine of each object that changed, then of the others
+(the "relations of objects"), and the direct function predicts the state after it:
+
+1. the prediction is contained in the observed state: the actions join the complex action;
+2. the prediction adds values the observation does not have (e.g. the demonstrator's gripper,
+   which the camera does not see): they are added to the observed state, and the actions join;
+3. the prediction contradicts the observation: the actions are discarded and the next relation
+   is tried.
+
+A change no relation explains is an error naming it. The steps are then made minimal: loops
+(a state met twice) are cut, then any step whose removal leaves a valid plan to the same final
+state is dropped, and a shortest plan to that state replaces them when it is shorter still.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+from services.planner.actions import Action, Task, run_plan
+from services.planner.domain import Domain
+from services.planner.search import plan
+from services.planner.values import Fact, State, Value, fact, fact_name, split_name
+
+CONTAINED, EXTENDED, DISCARDED = "contained", "extended", "discarded"
+
+
+class LearnError(ValueError):
+    """A demonstration the action library cannot explain; the message names the change."""
+
+
+@dataclass(frozen=True)
+class Explained:
+    """How one observed change was explained."""
+
+    #: Index of the observed state the change led to.
+    index: int
+    #: ``contained`` or ``extended`` (see the module); discarded tries are listed apart.
+    case: str
+    actions: tuple[Action, ...]
+    #: Values the prediction added to the observed state (case 2).
+    added: Mapping[str, Value] = field(default_factory=dict)
+    #: Labels of the action sequences tried and discarded first (case 3).
+    discarded: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Learnt:
+    """The complex action, before it is named and stored."""
+
+    steps: tuple[Action, ...]
+    initial: Mapping[str, Value]
+    goal: Mapping[str, Value]
+    objects: Mapping[str, str]
+    explained: tuple[Explained, ...]
+    #: Observed states that changed nothing (a repeated snapshot).
+    unchanged: int
+    #: Steps before minimising.
+    observed_steps: int
+
+
+def _values(facts: frozenset[Fact]) -> dict[str, str]:
+    """Fact texts by name."""
+    return {fact_name(f): f.partition("=")[2] for f in facts}
+
+
+def _relations(changed: Sequence[str], objects: Mapping[str, str]) -> list[list[str]]:
+    """Object sets to search: each changed object alone, then each other, then all together."""
+    first = list(dict.fromkeys(o for o in changed if o in objects))
+    rest = [o for o in sorted(objects) if o not in first]
+    return [[o] for o in first + rest] + ([sorted(objects)] if len(objects) > 1 else [])
+
+
+@dataclass(frozen=True)
+class _Context:
+    domain: Domain
+    objects: Mapping[str, str]
+    search: str
+
+
+def _explain(
+    ctx: _Context, belief: frozenset[Fact], observed: Mapping[str, Value], *, index: int
+) -> tuple[frozenset[Fact], Explained] | None:
+    """Explain the change from ``belief`` to ``observed``; the new belief, or None."""
+    wanted = _values(frozenset(fact(n, v) for n, v in observed.items()))
+    goal = frozenset(fact(n, v) for n, v in observed.items()) - belief
+    changed = [split_name(fact_name(f))[0] for f in sorted(goal)]
+    before = _values(belief)
+    discarded: list[str] = []
+    for relation in _relations(changed, ctx.objects):
+        actions = ctx.domain.ground({o: ctx.objects[o] for o in relation})
+        found = plan(Task(belief, goal, actions), search=ctx.search)
+        if found is None:
+            continue
+        after = found_state(belief, found)
+        predicted = _values(after)
+        if any(predicted.get(n) != v for n, v in wanted.items()):
+            discarded.append(" ".join(a.label for a in found))
+            continue
+        added = {
+            n: _typed(ctx, n, v)
+            for n, v in predicted.items()
+            if n not in wanted and before.get(n) != v
+        }
+        case = EXTENDED if added else CONTAINED
+        return after, Explained(index, case, tuple(found), added, tuple(discarded))
+    return None
+
+
+def found_state(init: frozenset[Fact], steps: Sequence[Action]) -> frozenset[Fact]:
+    """The state after a plan that is known to be applicable."""
+    states = run_plan(init, list(steps))
+    if states is None:
+        raise LearnError("internal: a found plan is not applicable")
+    return states[-1]
+
+
+def _typed(ctx: _Context, name: str, value_text: str) -> Value:
+    """The value of ``name`` whose fact text is ``value_text``."""
+    var = ctx.domain.variable(name, ctx.objects)
+    assert var is not None  # planned facts always have a variable
+    return next(v for v in var.values if fact(name, v) == f"{name}={value_text}")
+
+
+def learn(
+    domain: Domain,
+    demonstration: Sequence[State],
+    *,
+    objects: Mapping[str, str] | None = None,
+    search: str = "astar",
+) -> Learnt:
+    """Learn the complex action a demonstration shows.
+
+    Args:
+        domain: the machines.
+        demonstration: observed states, oldest first (at least two).
+        objects: types of object instances that their names do not give.
+        search: the inverse function's search.
+
+    Raises:
+        LearnError: a state is malformed, or a change no action explains (named).
+    """
+    if len(demonstration) < 2:
+        raise LearnError("demonstration: needs at least two states, before and after")
+    try:
+        found = domain.objects_of(*demonstration, objects=objects)
+        for i, state in enumerate(demonstration):
+            domain.check(state, field=f"demonstration[{i}]", objects=found)
+    except ValueError as exc:
+        raise LearnError(str(exc)) from exc
+    ctx = _Context(domain, found, search)
+    start = domain.initial(found) | domain.planned(demonstration[0], found)
+    init = frozenset(fact(n, v) for n, v in start.items())
+    belief, unchanged = init, 0
+    steps: list[Action] = []
+    explained: list[Explained] = []
+    for i in range(1, len(demonstration)):
+        observed = domain.planned(demonstration[i], found)
+        if frozenset(fact(n, v) for n, v in observed.items()) <= belief:
+            unchanged += 1
+            continue
+        result = _explain(ctx, belief, observed, index=i)
+        if result is None:
+            change = {n: v for n, v in observed.items() if fact(n, v) not in belief}
+            raise LearnError(
+                f"demonstration[{i}]: no action explains the change {change} "
+                f"from demonstration[{i - 1}]"
+            )
+        belief, how = result
+        steps += how.actions
+        explained.append(how)
+    minimal = minimise(init, steps, belief, ctx=ctx)
+    goal = {n: _typed(ctx, n, v) for n, v in _values(belief).items()}
+    return Learnt(tuple(minimal), start, goal, found, tuple(explained), unchanged, len(steps))
+
+
+def minimise(
+    init: frozenset[Fact], steps: Sequence[Action], final: frozenset[Fact], *, ctx: _Context
+) -> list[Action]:
+    """A valid plan from ``init`` to ``final`` no step of which can be dropped (see module)."""
+    current = cut_loops(init, steps)
+    i = 0
+    while i < len(current):
+        shorter = current[:i] + current[i + 1 :]
+        states = run_plan(init, shorter)
+        if states is not None and states[-1] == final:
+            current = shorter
+        else:
+            i += 1
+    best = plan(Task(init, final, ctx.domain.ground(ctx.objects)), search=ctx.search)
+    return best if best is not None and len(best) < len(current) else current
+
+
+def cut_loops(init: frozenset[Fact], steps: Sequence[Action]) -> list[Action]:
+    """``steps`` without the stretches that come back to a state met before."""
+    states = run_plan(init, list(steps))
+    if states is None:
+        raise LearnError("internal: the explained steps do not chain")
+    kept: list[Action] = []
+    path = [init]
+    for action, after in zip(steps, states[1:], strict=True):
+        if after in path:
+            cut = path.index(after)
+            del kept[cut:]
+            del path[cut + 1 :]
+        else:
+            kept.append(action)
+            path.append(after)
+    return kept

@@ -1,0 +1,109 @@
+"""From contract messages to the state generator's readings (Table 1's two readings).
+
+Environment-demonstrator: the camera is still while it watches, so image positions scaled to
+metres are a frame fixed in the world; the scale is the demonstrator's arm (shoulder to wrist),
+whose length in metres is configured. Environment-robot: object positions from the camera
+frame, and the gripper from ``schema/fk``, are taken from the arm base to the odometry frame,
+so that an object does not seem to move when the robot drives.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+from services.planner.generator import ObjectReading, Reading, Vec3
+from shared.messages import Demonstrator, Objects, RobotState
+
+
+def demonstrator_reading(
+    objects: Objects, body: Demonstrator, *, arm_m: float, names: Mapping[str, str]
+) -> Reading | None:
+    """The environment-demonstrator reading; None without a shoulder, a wrist and a scale."""
+    joints = {j.name: (j.u_px, j.v_px) for j in body.joints if j.confidence > 0}
+    shoulder, wrist, elbow = joints.get("shoulder"), joints.get("wrist"), joints.get("elbow")
+    if shoulder is None or wrist is None:
+        return None
+    if body.upper_arm_px and body.forearm_px:
+        arm_px = body.upper_arm_px + body.forearm_px
+    elif elbow is not None:
+        arm_px = math.dist(shoulder, elbow) + math.dist(elbow, wrist)
+    else:
+        return None
+    if arm_px <= 0:
+        return None
+    scale = arm_m / arm_px
+
+    def metres(p: tuple[float, float]) -> Vec3:
+        return (p[0] * scale, p[1] * scale, 0.0)
+
+    seen = tuple(
+        ObjectReading(o.name, o.visible, metres((o.u_px, o.v_px)) if o.visible else None)
+        for o in objects.objects
+        if o.name in names
+    )
+    return Reading(
+        t_secs=objects.t,
+        objects=seen,
+        hand_m=metres(wrist),
+        base_m=metres(shoulder),
+        reach_m=arm_m,
+        gripper_closed=None,
+    )
+
+
+def camera_to_arm(p_cam: list[float], camera_in_arm_m: Vec3) -> Vec3:
+    """A camera-frame point (x right, y down, z forward) in the arm base frame (x fwd, y left)."""
+    return (
+        p_cam[2] + camera_in_arm_m[0],
+        -p_cam[0] + camera_in_arm_m[1],
+        -p_cam[1] + camera_in_arm_m[2],
+    )
+
+
+def arm_to_odometry(p_arm: Vec3, state: RobotState, arm_in_robot_m: Vec3) -> Vec3:
+    """An arm-base point in the odometry frame of ``state``'s base pose."""
+    x, y = p_arm[0] + arm_in_robot_m[0], p_arm[1] + arm_in_robot_m[1]
+    c, s = math.cos(state.theta_rad), math.sin(state.theta_rad)
+    return (state.x_m + c * x - s * y, state.y_m + s * x + c * y, p_arm[2] + arm_in_robot_m[2])
+
+
+def robot_reading(
+    objects: Objects,
+    state: RobotState,
+    *,
+    hand_in_arm_m: Vec3 | None,
+    geometry: Mapping[str, Vec3],
+    reach_m: float,
+    names: Mapping[str, str],
+) -> Reading:
+    """The environment-robot reading.
+
+    Args:
+        objects: the latest ``percept/objects`` (positions in the camera frame).
+        state: the latest ``robot/state``.
+        hand_in_arm_m: the gripper, arm base frame (``schema/fk``), or None if not known.
+        geometry: ``camera_in_arm_m`` and ``arm_in_robot_m`` (metres).
+        reach_m: the arm's reach (``schema/info``).
+        names: the object instances the planner knows.
+    """
+    cam, mount = geometry["camera_in_arm_m"], geometry["arm_in_robot_m"]
+    seen = []
+    for o in objects.objects:
+        if o.name not in names:
+            continue
+        where = None
+        if o.visible and o.position_m is not None and len(o.position_m) == 3:
+            where = arm_to_odometry(camera_to_arm(o.position_m, cam), state, mount)
+        seen.append(ObjectReading(o.name, o.visible, where))
+    hand = None if hand_in_arm_m is None else arm_to_odometry(hand_in_arm_m, state, mount)
+    return Reading(
+        t_secs=max(objects.t, state.t),
+        objects=tuple(seen),
+        hand_m=hand,
+        base_m=arm_to_odometry((0.0, 0.0, 0.0), state, mount),
+        reach_m=reach_m,
+        gripper_closed=None
+        if state.gripper_state in ("unknown", "moving")
+        else state.gripper_state == "closed",
+    )
