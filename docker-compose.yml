@@ -48,6 +48,13 @@ services:
     volumes:
       - library-data:/data
 
+  planner:
+    <<: *service
+    command: ["serve", "planner", "--connect", "tcp/router:7447", "--data-dir", "/data",
+              "--rerun", "connect:rerun+http://viewer:9876/proxy"]
+    volumes:
+      - planner-data:/data
+
   vision:
     <<: *service
     # A rendered demonstration by default; a camera needs devices: ["/dev/video0:/dev/video0"]
@@ -57,3 +64,4 @@ services:
 
 volumes:
   library-data:
+  planner-data:

@@ -18,7 +18,7 @@ REQUIREMENTS: dict[str, tuple[str, ...]] = {
     "robot": ("serial",),
     "schema": ("numpy",),
     "library": ("numpy", "scipy"),
-    "planner": ("numpy",),
+    "planner": (),
     "vision": ("numpy", "cv2"),
 }
 

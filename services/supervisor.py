@@ -52,7 +52,7 @@ class UpConfig:
     robot: str = "sim"
     # Rerun sink for every process: off | save:DIR | connect[:URL] | serve.
     rerun: str = "off"
-    # Folder of the library's SQLite database and other state.
+    # Folder of the library's and the planner's SQLite databases.
     data_dir: Path | None = None
     # Arm description for the body schema (project format or URDF); the Pioneer Arm if absent.
     arm: Path | None = None
@@ -102,7 +102,7 @@ def child_argv(name: str, cfg: UpConfig, *, rerun_sink: str) -> list[str]:
     argv += ["--rerun", rerun_sink, "--log-level", cfg.log_level]
     if name == "robot":
         argv += ["--robot", cfg.robot]
-    if name == "library" and cfg.data_dir is not None:
+    if name in ("library", "planner") and cfg.data_dir is not None:
         argv += ["--data-dir", str(cfg.data_dir)]
     if name == "schema" and cfg.arm is not None:
         argv += ["--arm", str(cfg.arm)]

@@ -149,13 +149,13 @@ class PlannerHandlers:
         steps, init, goal, objects = self._executable(request)
         result = rehearse(self.domain, steps, init, goal=goal, objects=objects)
         self._report(request.name, result)
-        done = sum(1 for r in result.steps if not r.bridged)
+        done = sum(1 for r in result.steps if r.kind == STEP)
         return ExecuteReply(
             name=request.name,
             success=result.success,
             steps_done=done,
             retries=0,
-            replans=sum(1 for r in result.steps if r.bridged),
+            replans=sum(1 for r in result.steps if r.kind == BRIDGE),
             reason=result.reason,
             rehearsed=True,
             predicted=[

@@ -1,9 +1,11 @@
 """Mental rehearsal: a complex action run in the model only, motor output inhibited.
 
-The paper's execution steps with the direct function standing in for the world: each step's
-pre-conditions are checked in the current state; when they do not hold, the inverse function
-looks for actions that make them hold (a bridge), which run first; each step's predicted state
-becomes the next step's current one. No action found: the rehearsal stops and says why.
+The paper's execution steps with the direct function standing in for the world: a step whose
+post-conditions hold already is skipped (the robot that sees the handle need not search for
+it); otherwise its pre-conditions are checked in the current state, and when they do not hold
+the inverse function looks for actions that make them hold (a bridge), which run first; each
+step's predicted state becomes the next step's current one. No action found: the rehearsal
+stops and says why.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ from services.planner.domain import Domain
 from services.planner.search import plan
 from services.planner.values import Fact
 
+STEP, BRIDGE, SKIPPED = "step", "bridge", "skipped"
+
 
 @dataclass(frozen=True)
 class Rehearsed:
@@ -23,7 +27,8 @@ class Rehearsed:
 
     step: int
     action: Action
-    bridged: bool
+    #: ``step`` (one of the complex action's), ``bridge`` (added before it) or ``skipped``.
+    kind: str
     state: frozenset[Fact]
 
 
@@ -50,6 +55,9 @@ def rehearse(
     done: list[Rehearsed] = []
     actions = domain.ground(objects)
     for index, action in enumerate(steps):
+        if action.adds <= state:
+            done.append(Rehearsed(index, action, SKIPPED, state))
+            continue
         if not action.applicable(state):
             bridge = plan(Task(state, action.pre, actions), search=search)
             if bridge is None:
@@ -58,9 +66,9 @@ def rehearse(
                 return Rehearsal(tuple(done), False, reason)
             for extra in bridge:
                 state = extra.apply(state)
-                done.append(Rehearsed(index, extra, True, state))
+                done.append(Rehearsed(index, extra, BRIDGE, state))
         state = action.apply(state)
-        done.append(Rehearsed(index, action, False, state))
+        done.append(Rehearsed(index, action, STEP, state))
     if not goal <= state:
         missing = ", ".join(sorted(goal - state))
         return Rehearsal(tuple(done), False, f"the goal is not met at the end: {missing}")

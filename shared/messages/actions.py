@@ -175,8 +175,9 @@ class RehearsedStep(Message):
     step: int
     action: str
     object: str
-    #: True for a step the inverse function added to meet the next step's pre-conditions.
-    bridged: bool
+    #: ``step`` (the complex action's), ``bridge`` (added by the inverse function to meet
+    #: the next step's pre-conditions) or ``skipped`` (its post-conditions held already).
+    kind: str
     state: dict[str, bool | int | float | str]
 
 

@@ -1,0 +1,52 @@
+"""The latest percepts, kept for the state generator's loop (written by Zenoh callbacks)."""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+
+from shared.messages import Demonstrator, Objects, RobotState
+
+
+@dataclass
+class Latest:
+    """The newest message of each kind, and a counter of new object percepts."""
+
+    objects: Objects | None = None
+    demonstrator: Demonstrator | None = None
+    robot: RobotState | None = None
+    fresh: int = 0
+
+
+class PerceptBuffer:
+    """Thread-safe latest percepts; :meth:`take` waits for a new ``percept/objects``."""
+
+    def __init__(self) -> None:
+        self._latest = Latest()
+        self._cond = threading.Condition()
+
+    def objects(self, message: Objects) -> None:
+        """A new ``percept/objects``."""
+        with self._cond:
+            self._latest.objects = message
+            self._latest.fresh += 1
+            self._cond.notify_all()
+
+    def demonstrator(self, message: Demonstrator) -> None:
+        """A new ``percept/demonstrator``."""
+        with self._cond:
+            self._latest.demonstrator = message
+
+    def robot(self, message: RobotState) -> None:
+        """A new ``robot/state``."""
+        with self._cond:
+            self._latest.robot = message
+
+    def take(self, timeout_secs: float) -> Latest | None:
+        """The latest percepts once a new object percept came (None after ``timeout_secs``)."""
+        with self._cond:
+            if not self._cond.wait_for(lambda: self._latest.fresh > 0, timeout_secs):
+                return None
+            out = Latest(self._latest.objects, self._latest.demonstrator, self._latest.robot, 1)
+            self._latest.fresh = 0
+            return out
