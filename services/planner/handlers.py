@@ -9,7 +9,7 @@ from collections.abc import Callable
 from services.planner.actions import Action, Task
 from services.planner.learning import LearnError, learn
 from services.planner.library import ActionLibrary
-from services.planner.rehearsal import Rehearsal, rehearse
+from services.planner.rehearsal import BRIDGE, STEP, Rehearsal, rehearse
 from services.planner.search import SearchLimitError, plan
 from services.planner.store import ActionStore, from_json, to_json
 from services.planner.values import fact
@@ -163,7 +163,7 @@ class PlannerHandlers:
                     step=r.step,
                     action=r.action.name,
                     object=r.action.object,
-                    bridged=r.bridged,
+                    kind=r.kind,
                     state=state_values(r.state, self.domain, objects),
                 )  # fmt: skip
                 for r in result.steps
@@ -184,8 +184,8 @@ class PlannerHandlers:
         elif request.name in self.library.tasks:
             task, objects = self.library.task(request.name)
             steps = plan(task, max_states=self.max_states) or []
-            start, goal = {}, dict(self.library.tasks[request.name].goal)
             start = state_values(task.init, self.domain, objects)
+            goal = dict(self.library.tasks[request.name].goal)
         else:
             raise RequestError(NOT_FOUND, f"no complex action or task named {request.name!r}")
         if request.state is not None:
