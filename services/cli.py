@@ -20,7 +20,7 @@ from shared.rerun_log import RerunSink
 from shared.runtime import stop_on_signals
 from shared.session import DEFAULT_ROUTER
 
-BENCHMARKS = ("schema", "robot", "vision", "library")
+BENCHMARKS = ("schema", "robot", "vision", "library", "planner")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -57,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_record(sub)
     _add_demo(sub)
     _add_bench(sub)
-    for name in ("robot", "library", "vision"):
+    for name in ("robot", "library", "vision", "planner"):
         if has_module(name, "commands"):
             importlib.import_module(f"services.{name}.commands").add_commands(sub)
     return parser
