@@ -91,8 +91,15 @@ def load_rules(path: Path = RULES_FILE) -> RuleSet:
             raise RuleError(f"{where}: unknown fields {sorted(unknown)}")
         source = str(raw["value"])
         compile_rule(source.replace("{o}", "o"), where=where)
-        rules.append(Rule(str(raw["name"]), source, tuple(raw.get("types", ())),
-                          bool(raw.get("publish", True)), str(raw.get("doc", ""))))  # fmt: skip
+        rules.append(
+            Rule(
+                str(raw["name"]),
+                source,
+                tuple(raw.get("types", ())),
+                bool(raw.get("publish", True)),
+                str(raw.get("doc", "")),
+            )
+        )
     params = doc.get("params", {})
     if not all(isinstance(v, int | float) for v in params.values()):
         raise RuleError(f"{path}: [params] must be numbers")
@@ -139,8 +146,9 @@ class StateGenerator:
     def update(self, reading: Reading) -> dict[str, Value]:
         """The snapshot of ``reading``; it joins the history."""
         now = self.measure(reading)
-        scope = Scope(now, {**self.rules.params, **self._params}, list(self.history),
-                      list(self.objects))  # fmt: skip
+        scope = Scope(
+            now, {**self.rules.params, **self._params}, list(self.history), list(self.objects)
+        )
         snapshot: dict[str, Value] = {}
         for name, publish, tree in self._compiled:
             try:
@@ -173,8 +181,10 @@ class StateGenerator:
             _put_xyz(now, obj.name, p)
             first = self._first_seen.setdefault(obj.name, p)
             now[f"{obj.name}.moved_m"] = math.dist(first, p)
-            for key, value in ((f"{obj.name}.range_m", _dist(p, reading.base_m)),
-                               (f"{obj.name}.distance_m", _dist(p, reading.hand_m))):  # fmt: skip
+            for key, value in (
+                (f"{obj.name}.range_m", _dist(p, reading.base_m)),
+                (f"{obj.name}.distance_m", _dist(p, reading.hand_m)),
+            ):
                 if value is not None:
                     now[key] = value
             moved = _moved(past, obj.name, p)
@@ -195,8 +205,11 @@ def _put_xyz(now: dict[str, Value], prefix: str, p: Vec3 | None) -> None:
 
 def _xyz(snapshot: Mapping[str, Value], prefix: str) -> Vec3 | None:
     try:
-        return (float(snapshot[f"{prefix}.x_m"]), float(snapshot[f"{prefix}.y_m"]),
-                float(snapshot[f"{prefix}.z_m"]))  # fmt: skip
+        return (
+            float(snapshot[f"{prefix}.x_m"]),
+            float(snapshot[f"{prefix}.y_m"]),
+            float(snapshot[f"{prefix}.z_m"]),
+        )
     except KeyError:
         return None
 

@@ -65,15 +65,18 @@ class PlannerHandlers:
         try:
             found = plan(task, search=request.search, max_states=self.max_states)
         except SearchLimitError as exc:
-            return PlanReply(found=False, plan=[], reason=str(exc), search=request.search,
-                             objects=objects)  # fmt: skip
+            return PlanReply(
+                found=False, plan=[], reason=str(exc), search=request.search, objects=objects
+            )
         if found is None:
             reason = "no sequence of actions reaches the goal from this state"
-            return PlanReply(found=False, plan=[], reason=reason, search=request.search,
-                             objects=objects)  # fmt: skip
+            return PlanReply(
+                found=False, plan=[], reason=reason, search=request.search, objects=objects
+            )
         self._on_plan(request.task or "plan", found)
-        return PlanReply(found=True, plan=[plan_step(a) for a in found], search=request.search,
-                         objects=objects)  # fmt: skip
+        return PlanReply(
+            found=True, plan=[plan_step(a) for a in found], search=request.search, objects=objects
+        )
 
     def _task(self, request: PlanRequest) -> tuple[Task, dict[str, str]]:
         if request.task is not None:
@@ -110,7 +113,7 @@ class PlannerHandlers:
                     steps=[f"{s.action}({s.object})" for s in a.steps],
                     goal=a.goal,
                     created_t=a.created_t,
-                )  # fmt: skip
+                )
                 for a in self.store.all()
             ]
         )
@@ -165,7 +168,7 @@ class PlannerHandlers:
                     object=r.action.object,
                     kind=r.kind,
                     state=state_values(r.state, self.domain, objects),
-                )  # fmt: skip
+                )
                 for r in result.steps
             ],
         )
@@ -211,5 +214,5 @@ class PlannerHandlers:
                     action=r.action.name,
                     object=r.action.object,
                     status="rehearsed",
-                )  # fmt: skip
+                )
             )

@@ -14,8 +14,8 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable
 
-from services.planner.actions import Task
-from services.planner.values import AGENT, Fact, fact_name
+from services.planner.actions import Action, Task
+from services.planner.values import AGENT, Fact
 
 State = frozenset[Fact]
 #: Estimate for a local state from which an object's goal cannot be reached.
@@ -23,21 +23,21 @@ DEAD_END = 10**9
 
 
 def _owner(item: Fact) -> str:
-    return fact_name(item).partition(".")[0]
+    # The object of ``object.variable=value``: object names hold neither '.' nor '='.
+    return item.partition(".")[0]
 
 
 class _Local:
     """One object's relaxed machine: its local states and distances to its goal part."""
 
-    def __init__(self, task: Task, obj: str) -> None:
+    def __init__(self, task: Task, obj: str, actions: list[Action]) -> None:
+        # Only the object's own actions touch its facts (an action changes one object).
         self.facts = frozenset(
-            f for a in task.actions for f in (a.pre | a.adds | a.dels) if _owner(f) == obj
+            f for a in actions for f in (a.pre | a.adds | a.dels) if _owner(f) == obj
         ) | frozenset(f for f in task.init | task.goal if _owner(f) == obj)
         self.goal = frozenset(f for f in task.goal if _owner(f) == obj)
         self.moves = [
-            (a.pre & self.facts, a.dels & self.facts, a.adds & self.facts)
-            for a in task.actions
-            if a.object == obj
+            (a.pre & self.facts, a.dels & self.facts, a.adds & self.facts) for a in actions
         ]
         self.memo: dict[State, int] = {}
 
@@ -70,7 +70,11 @@ class _Local:
 def object_distance(task: Task) -> Callable[[State], int]:
     """h(state): the sum of each goal object's distance in its own machine (see module)."""
     objects = sorted({_owner(f) for f in task.goal} - {AGENT})
-    locals_ = [_Local(task, obj) for obj in objects]
+    by_object: dict[str, list[Action]] = {obj: [] for obj in objects}
+    for action in task.actions:
+        if action.object in by_object:
+            by_object[action.object].append(action)
+    locals_ = [_Local(task, obj, by_object[obj]) for obj in objects]
     agent_goal = frozenset(f for f in task.goal if _owner(f) == AGENT)
 
     def estimate(state: State) -> int:

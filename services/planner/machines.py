@@ -158,8 +158,17 @@ def _action(raw: Any, machine: str, parts: dict[str, Any], *, where: str) -> Act
     for end in ("from", "to"):
         if raw.get(end) not in states:
             raise MachineError(f"{where}: {end} {raw.get(end)!r} is not a state ({sorted(states)})")
-    unknown = set(raw) - {"name", "from", "to", "requires", "effects", "during", "motor",
-                          "watchdog_secs", "doc"}  # fmt: skip
+    unknown = set(raw) - {
+        "name",
+        "from",
+        "to",
+        "requires",
+        "effects",
+        "during",
+        "motor",
+        "watchdog_secs",
+        "doc",
+    }
     if unknown:
         raise MachineError(f"{where}: unknown fields {sorted(unknown)}")
     during = _conditions(raw.get("during", {}), variables, f"{where} during")

@@ -81,8 +81,13 @@ def run(
     library = load_library(cfg)
     rules = load_rules(Path(cfg.rules_path) if cfg.rules_path else RULES_FILE)
     store = ActionStore(cfg.db_path or ":memory:")
-    log.info("%d object types, %d tasks, %d complex actions (%s)", len(library.domain.machines),
-             len(library.tasks), store.count(), cfg.db_path or "memory")  # fmt: skip
+    log.info(
+        "%d object types, %d tasks, %d complex actions (%s)",
+        len(library.domain.machines),
+        len(library.tasks),
+        store.count(),
+        cfg.db_path or "memory",
+    )
     view = _view(open_recording(rerun, process="planner"))
 
     def build(session: zenoh.Session, runtime: ServiceRuntime) -> Callable[[], None]:
@@ -96,8 +101,9 @@ def run(
             if view is not None:
                 view.log_plan(name, steps)
 
-        handlers = PlannerHandlers(library, store, max_states=cfg.max_states, on_plan=on_plan,
-                                   on_status=on_status)  # fmt: skip
+        handlers = PlannerHandlers(
+            library, store, max_states=cfg.max_states, on_plan=on_plan, on_status=on_status
+        )
         _declare(runtime, handlers)
         buffer = PerceptBuffer()
         subs = [
@@ -182,14 +188,21 @@ class _SnapshotLoop:
         objects, body, robot = latest.objects, latest.demonstrator, latest.robot
         fresh = self.cfg.stale_secs
         if body is not None and abs(body.t - objects.t) <= fresh:
-            reading = demonstrator_reading(objects, body, arm_m=self.cfg.demonstrator_arm_m,
-                                           names=self.names)  # fmt: skip
+            reading = demonstrator_reading(
+                objects, body, arm_m=self.cfg.demonstrator_arm_m, names=self.names
+            )
             if reading is not None:
                 self._emit(self.observing, reading, "demonstrator")
         if robot is not None and robot.connected and abs(robot.t - objects.t) <= fresh:
             hand = self._gripper(robot)
-            reading = robot_reading(objects, robot, hand_in_arm_m=hand, geometry=self.geometry,
-                                    reach_m=self._reach(), names=self.names)  # fmt: skip
+            reading = robot_reading(
+                objects,
+                robot,
+                hand_in_arm_m=hand,
+                geometry=self.geometry,
+                reach_m=self._reach(),
+                names=self.names,
+            )
             self._emit(self.performing, reading, "robot")
 
     def _emit(self, generator: StateGenerator, reading: Reading, kind: str) -> None:

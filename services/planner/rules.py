@@ -42,12 +42,19 @@ class Scope:
 
 
 _BINARY: dict[type, Callable[[Any, Any], Any]] = {
-    ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
-}  # fmt: skip
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+}
 _COMPARE: dict[type, Callable[[Any, Any], bool]] = {
-    ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt, ast.GtE: operator.ge,
-    ast.Eq: operator.eq, ast.NotEq: operator.ne,
-}  # fmt: skip
+    ast.Lt: operator.lt,
+    ast.LtE: operator.le,
+    ast.Gt: operator.gt,
+    ast.GtE: operator.ge,
+    ast.Eq: operator.eq,
+    ast.NotEq: operator.ne,
+}
 
 
 def dotted(node: ast.expr) -> str | None:
@@ -111,8 +118,12 @@ NAMED: dict[str, Callable[[Scope, str, list[Any]], Value]] = {
 }
 #: Plain functions of values.
 FUNCTIONS: dict[str, Callable[..., Value]] = {
-    "abs": abs, "min": min, "max": max, "asin": math.asin, "sqrt": math.sqrt,
-}  # fmt: skip
+    "abs": abs,
+    "min": min,
+    "max": max,
+    "asin": math.asin,
+    "sqrt": math.sqrt,
+}
 
 
 def compile_rule(text: str, *, where: str) -> ast.expr:
@@ -142,9 +153,22 @@ def compile_rule(text: str, *, where: str) -> ast.expr:
 
 
 _ALLOWED = (
-    ast.BoolOp, ast.And, ast.Or, ast.UnaryOp, ast.Not, ast.USub, ast.BinOp, ast.Compare,
-    ast.IfExp, ast.Constant, ast.Name, ast.Attribute, ast.Load, *_BINARY, *_COMPARE,
-)  # fmt: skip
+    ast.BoolOp,
+    ast.And,
+    ast.Or,
+    ast.UnaryOp,
+    ast.Not,
+    ast.USub,
+    ast.BinOp,
+    ast.Compare,
+    ast.IfExp,
+    ast.Constant,
+    ast.Name,
+    ast.Attribute,
+    ast.Load,
+    *_BINARY,
+    *_COMPARE,
+)
 
 
 def evaluate(node: ast.expr, scope: Scope) -> Value:
