@@ -28,6 +28,7 @@ import msgspec
 import numpy as np
 import zenoh
 
+from services.demo_actions import actions_stage
 from services.registry import available_services
 from services.schema.config import FitConfig
 from services.schema.loader import load_description
@@ -164,6 +165,13 @@ def _stages(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
             ("movement library", lambda: _learn(client, cfg, summary)),
             ("recognition and deferred imitation", lambda: _recognise(client, cfg, summary)),
         ]
+    if "planner" in available_services():
+        stages.append(
+            (
+                "actions on objects (in the model; the robot does not move yet)",
+                lambda: actions_stage(client, summary.add, DemoError),
+            )
+        )
     for name, stage in stages:
         summary.add(f"== {name}")
         try:

@@ -29,6 +29,8 @@ def test_demo_runs_every_stage_and_writes_one_recording(tmp_path):
     reached = re.search(r"FK->IK->FK over Zenoh: (\d+)/30 reached", out)
     assert reached and int(reached.group(1)) >= 29, out
     assert "connected=True" in out
+    assert "plan open_door: Search, Approach, Reach, Grab, Carry, Leave" in out
+    assert "predicted door open" in out
     files = sorted(record.glob("*.rrd"))
     assert {f.stem for f in files} == set(available_services())
     ids: set[str] = set()
@@ -41,3 +43,4 @@ def test_demo_runs_every_stage_and_writes_one_recording(tmp_path):
     assert {"/camera/image", "/demonstrator/target_path"} <= entities
     assert {"/robot/arm/links", "/robot/arm/achieved_path"} <= entities
     assert any(e.startswith("/robot/state/joints/") for e in entities)
+    assert {"/planner/plan", "/planner/state/demonstrator"} <= entities
