@@ -18,7 +18,9 @@ REQUIREMENTS: dict[str, tuple[str, ...]] = {
     "robot": ("serial",),
     "schema": ("numpy",),
     "library": ("numpy", "scipy"),
-    "planner": (),
+    # Plain Python but for its Rerun view: its extra is what places it on a machine, so a
+    # robot laptop with only the robot's extra does not start a second planner.
+    "planner": ("rerun",),
     "vision": ("numpy", "cv2"),
 }
 
