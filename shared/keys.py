@@ -32,6 +32,7 @@ PERCEPT_STATE = "percept/state"
 PERCEPT_ALL = "percept/**"
 
 ROBOT_STATE = "robot/state"
+ROBOT_CAMERA = "robot/camera"
 ROBOT_CMD_ARM = "robot/cmd/arm"
 ROBOT_CMD_GRIPPER = "robot/cmd/gripper"
 ROBOT_CMD_BASE = "robot/cmd/base"

@@ -80,14 +80,21 @@ class WorldConfig:
     door_closed_dir_rad: float = math.pi / 2
     # The door stops at this opening angle, radians.
     door_max_open_rad: float = math.radians(110)
-    # Handle height above the floor, metres.
+    # Handle height above the floor (its centre), metres.
     handle_height_m: float = 0.35
-    # Depth of the fridge body behind the door (towards +x), metres.
+    # The handle is an upright round bar: radius (4 cm across, vision's fridge_handle width_m)
+    # and length, metres.
+    handle_radius_m: float = 0.02
+    handle_length_m: float = 0.2
+    # Depth of the fridge body behind the door (towards +x), its height and the door's
+    # thickness, metres (the camera draws them; the sonar sees their outline).
     fridge_depth_m: float = 0.4
+    fridge_height_m: float = 0.85
+    door_thickness_m: float = 0.03
     # Cylinder centre on the floor, (x, y) metres.
     cylinder_xy_m: tuple[float, float] = (1.0, 0.5)
-    # Cylinder radius and height, metres.
-    cylinder_radius_m: float = 0.03
+    # Cylinder radius (8 cm across, vision's cylinder width_m) and height, metres.
+    cylinder_radius_m: float = 0.04
     cylinder_height_m: float = 0.12
     # Camera on the robot's nose, (x, y, z) metres in the robot frame, looking along +x.
     camera_xyz_m: tuple[float, float, float] = (0.22, 0.0, 0.3)
@@ -103,6 +110,8 @@ class WorldConfig:
 
     def __post_init__(self) -> None:
         for name in ("door_width_m", "cylinder_radius_m", "cylinder_height_m", "camera_range_m"):
+            _positive(name, getattr(self, name))
+        for name in ("handle_radius_m", "handle_length_m", "fridge_height_m", "door_thickness_m"):
             _positive(name, getattr(self, name))
         _positive("grasp_radius_m", self.grasp_radius_m)
         _positive("slip_distance_m", self.slip_distance_m)
@@ -296,6 +305,32 @@ class PioneerConfig:
 
 
 @dataclass(frozen=True)
+class CameraConfig:
+    """``robot/camera``: the simulator's rendering of what the robot's camera sees, as JPEG."""
+
+    # Publish when the robot is simulated in this process (robot_type sim, port_url sim or
+    # sim+pty) and OpenCV is installed to encode JPEG; otherwise the service says why, once.
+    enabled: bool = True
+    # Frames per second (DROP congestion: a slow subscriber loses frames, not the robot time).
+    rate_hz: float = 10.0
+    # Image size, pixels.
+    width_px: int = 640
+    height_px: int = 480
+    # JPEG quality, 1..100 (chroma is not subsampled, so colour edges stay sharp).
+    jpeg_quality: int = 90
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.rate_hz <= 60.0:
+            raise ValueError(f"camera rate_hz must be in (0, 60], got {self.rate_hz}")
+        if not (8 <= self.width_px <= 4096 and 8 <= self.height_px <= 4096):
+            raise ValueError(
+                f"camera size must be 8..4096 px a side, got {self.width_px}x{self.height_px}"
+            )
+        if not 1 <= self.jpeg_quality <= 100:
+            raise ValueError(f"jpeg_quality must be 1..100, got {self.jpeg_quality}")
+
+
+@dataclass(frozen=True)
 class RobotServiceConfig:
     """What the robot service node runs with."""
 
@@ -303,6 +338,8 @@ class RobotServiceConfig:
     robot: PioneerConfig = field(default_factory=PioneerConfig)
     # Rate of robot/state publications (the contract asks for >= 10 Hz; 20 leaves room for jitter).
     state_rate_hz: float = 20.0
+    # The camera stream.
+    camera: CameraConfig = field(default_factory=CameraConfig)
 
     def __post_init__(self) -> None:
         if self.state_rate_hz < 10.0:

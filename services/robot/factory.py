@@ -28,7 +28,7 @@ def make_robot(cfg: PioneerConfig) -> Robot:
     if transport is None:
         return PioneerRobot(cfg)
     server = start_simulator(cfg.sim, transport="pty" if transport == "pty" else "tcp", port=0)
-    return PioneerRobot(cfg, url=server.url, owned=[server])
+    return PioneerRobot(cfg, url=server.url, owned=[server], world=server)
 
 
 def open_robot(cfg: PioneerConfig, *, connect: bool = True) -> Robot:

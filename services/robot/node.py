@@ -1,7 +1,9 @@
-"""The robot service on Zenoh: ``robot/state`` at 10 Hz or more, and the ``robot/cmd/*`` keys.
+"""The robot service on Zenoh: ``robot/state`` at 10 Hz or more, ``robot/camera``, ``robot/cmd/*``.
 
 The robot is opened in the background with back-off, so the service is up (and says
 ``connected: false``) while a serial device is absent; the driver itself reconnects after drops.
+``robot/camera`` carries the simulator's rendering of the camera's view when the robot is
+simulated in this process and OpenCV is installed (``services.robot.camera``).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from collections.abc import Callable
 
 import zenoh
 
+from services.robot.camera import camera_unavailable, simulated_frame
 from services.robot.config import RobotServiceConfig
 from services.robot.factory import open_robot
 from services.robot.handlers import RobotHandlers
@@ -82,6 +85,7 @@ def run(
         runtime.add_queryable(keys.ROBOT_CMD_BASE, BaseCommand, handlers.base)
         runtime.add_queryable(keys.ROBOT_CMD_STOP, StopCommand, handlers.stop, inline=True)
         publisher = Publisher(session, keys.ROBOT_STATE)
+        camera = Publisher(session, keys.ROBOT_CAMERA)
         halt = threading.Event()
         threads = [
             threading.Thread(target=_connect, args=(cfg, handlers, halt), daemon=True),
@@ -89,6 +93,12 @@ def run(
                 target=_publish_state,
                 args=(cfg, handlers, publisher),
                 kwargs={"halt": halt, "rerun": rerun},
+                daemon=True,
+            ),
+            threading.Thread(
+                target=_publish_camera,
+                args=(cfg, handlers, camera),
+                kwargs={"halt": halt},
                 daemon=True,
             ),
         ]
@@ -104,6 +114,7 @@ def run(
             if robot is not None:
                 robot.close()
             publisher.undeclare()
+            camera.undeclare()
 
         return cleanup
 
@@ -163,5 +174,34 @@ def _publish_state(
         except Exception:  # noqa: BLE001 - nor may a publishing or logging fault
             log.exception("publishing robot/state failed")
         # After a stall, start a new schedule instead of bursting to catch up.
+        next_t = max(next_t + period, time.monotonic())
+        halt.wait(max(0.0, next_t - time.monotonic()))
+
+
+def _publish_camera(
+    cfg: RobotServiceConfig, handlers: RobotHandlers, publisher: Publisher, *, halt: threading.Event
+) -> None:
+    """Publish ``robot/camera`` at ``cfg.camera.rate_hz`` while a simulated camera exists."""
+    why = camera_unavailable(cfg.camera, None)
+    if why is not None:
+        log.info("no robot/camera: %s", why)
+        return
+    period = 1.0 / cfg.camera.rate_hz
+    next_t, said = time.monotonic(), False
+    while not halt.is_set():
+        robot = handlers.robot
+        if robot is not None and not said:
+            said = True
+            why = camera_unavailable(cfg.camera, robot)
+            if why is not None:
+                log.info("no robot/camera: %s", why)
+                return
+            log.info("publishing robot/camera at %.1f Hz", cfg.camera.rate_hz)
+        try:
+            frame = None if robot is None else simulated_frame(robot, cfg.camera, seq=publisher.seq)
+            if frame is not None:
+                publisher.put(frame)
+        except Exception:  # noqa: BLE001 - a rendering fault must not stop the service
+            log.exception("publishing robot/camera failed")
         next_t = max(next_t + period, time.monotonic())
         halt.wait(max(0.0, next_t - time.monotonic()))

@@ -8,6 +8,7 @@ from typing import Protocol
 from services.robot.config import PioneerConfig
 from services.robot.driver import ArcosRobot
 from services.robot.link import Link, SerialLink
+from services.robot.sim_world import Pose2, World
 
 
 class Closeable(Protocol):
@@ -15,6 +16,13 @@ class Closeable(Protocol):
 
     def close(self) -> None:
         """Release it."""
+
+
+class WorldSource(Protocol):
+    """An embedded simulator whose world a simulated camera can look at."""
+
+    def camera_world(self) -> tuple[World, Pose2]:
+        """The world and the base's true pose."""
 
 
 class PioneerRobot(ArcosRobot):
@@ -26,6 +34,7 @@ class PioneerRobot(ArcosRobot):
         *,
         url: str | None = None,
         owned: Sequence[Closeable] = (),
+        world: WorldSource | None = None,
     ) -> None:
         """Configure the driver; nothing is opened until `connect()`.
 
@@ -33,10 +42,16 @@ class PioneerRobot(ArcosRobot):
             cfg: driver configuration; `cfg.port_url` is the link unless `url` is given.
             url: pyserial URL overriding `cfg.port_url` (e.g. an embedded simulator's).
             owned: objects closed by `close()` after disconnecting.
+            world: the embedded simulator at the other end of the link, if any.
         """
         super().__init__(cfg, name="pioneer")
         self.url = url or cfg.port_url
         self._owned = list(owned)
+        self._world = world
+
+    def camera_world(self) -> tuple[World, Pose2] | None:
+        """The embedded simulator's world; None for a real robot or an external simulator."""
+        return None if self._world is None else self._world.camera_world()
 
     def _make_link(self) -> Link:
         pace = self.cfg.pace_fraction * self.cfg.baud / 10 if self.cfg.pace_to_baud else None

@@ -12,7 +12,10 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from types import TracebackType
-from typing import Any, Literal, TypeVar
+from typing import TYPE_CHECKING, Any, Literal, TypeVar
+
+if TYPE_CHECKING:
+    from services.robot.sim_world import Pose2, World
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -188,6 +191,13 @@ class Robot(ABC):
     @abstractmethod
     def joint_limits_rad(self) -> tuple[tuple[float, float], ...]:
         """(lower, upper) of arm joints 1..5 actually enforced, radians."""
+
+    def camera_world(self) -> tuple[World, Pose2] | None:
+        """What a simulated camera looks at: a copy of the world and the base's true pose.
+
+        None (the default) for a real robot: its camera, if any, is a real one.
+        """
+        return None
 
     def close(self) -> None:
         """Disconnect and release whatever the robot owns (e.g. an embedded simulator)."""

@@ -8,6 +8,7 @@ Given a seed and the same command times it produces the same bytes. Checklist: s
 
 from __future__ import annotations
 
+import copy
 import math
 import random
 from collections import deque
@@ -169,6 +170,10 @@ class SimPioneer:
     def arm_angles_rad(self) -> tuple[float, ...]:
         """True arm joint angles 1..5 (schema convention)."""
         return tuple(cal.ticks_to_rad(t) for cal, t in zip(self._cal, self.arm.ticks, strict=False))
+
+    def world_snapshot(self) -> tuple[World, tuple[float, float, float]]:
+        """A copy of the world (door angle, cylinder, held object) and the base's true pose."""
+        return copy.copy(self.world), self.base.pose_m()
 
     def gripper_tip_m(self) -> tuple[float, float, float]:
         """Gripper reference point in the world frame."""

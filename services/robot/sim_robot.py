@@ -17,6 +17,7 @@ from services.robot.config import PioneerConfig, SimConfig
 from services.robot.driver import ArcosRobot
 from services.robot.link import Link, LossHandler, PacketHandler
 from services.robot.sim_core import SimPioneer
+from services.robot.sim_world import Pose2, World
 
 
 class _Cable:
@@ -117,6 +118,11 @@ class SimRobot(ArcosRobot):
 
     def _make_link(self) -> Link:
         return InProcessLink(self.sim, self.sim_lock, t0=self._t0, cable=self._cable)
+
+    def camera_world(self) -> tuple[World, Pose2]:
+        """The simulator's world and the base's true pose, copied under the lock."""
+        with self.sim_lock:
+            return self.sim.world_snapshot()
 
     def drop_link(self, duration_secs: float) -> None:
         """Cut the in-process link for `duration_secs` (the driver sees a drop and reconnects)."""

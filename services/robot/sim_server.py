@@ -26,6 +26,7 @@ from services.robot.config import RobotParams, SimConfig
 from services.robot.receiver import PacketReceiver
 from services.robot.sim_core import SimPioneer
 from services.robot.sim_link import ByteLine, FaultInjector
+from services.robot.sim_world import World
 
 DEFAULT_PORT = 8101
 # Longest the loop sleeps, seconds; bounds the reaction time to stop and fault requests.
@@ -98,6 +99,11 @@ class SimulatorServer:
     def now_secs(self) -> float:
         """Simulation time: seconds since the server was created."""
         return time.monotonic() - self._t0
+
+    def camera_world(self) -> tuple[World, tuple[float, float, float]]:
+        """What a camera on the simulated robot would see: the world and the base's true pose."""
+        with self.lock:
+            return self.sim.world_snapshot()
 
     def start(self) -> SimulatorServer:
         """Serve in a background thread (stopped by `close`)."""

@@ -9,6 +9,7 @@ from dataclasses import replace
 
 from services.vision.config import VisionServiceConfig
 from services.vision.node import run
+from shared import keys
 from shared.cli import add_common_args, service_config, zenoh_config
 from shared.service import run_main
 
@@ -22,8 +23,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--source",
-        help="demo (default: a rendered demonstration), a camera index, a video, "
-        "an image folder or a stream URL",
+        help="demo (default: a rendered demonstration), a camera index, a video, an image "
+        f"folder, a stream URL, or zenoh:KEY (frames on KEY; zenoh: = {keys.ROBOT_CAMERA})",
     )
     parser.add_argument("--num-frames", type=int, help="stop publishing after this many frames")
     add_common_args(parser)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
+from typing import Literal
 
 MARKER_NAMES = ("head", "neck", "shoulder", "elbow", "wrist")
 OBJECT_NAMES = ("fridge_handle", "cylinder")
@@ -97,23 +98,32 @@ class ObjectSpec:
     colour: ColourRange
     # Real width across the image's horizontal axis, metres; None: no distance estimate.
     width_m: float | None = None
+    # "round": upright and round (a cylinder, a bar handle), so the width subtends the same angle
+    # from every direction; "flat": a plate facing the camera (width_px = fx * width_m / depth).
+    shape: Literal["round", "flat"] = "flat"
 
     def __post_init__(self) -> None:
         if self.width_m is not None and not self.width_m > 0:
             raise ValueError(f"width_m must be positive or None, got {self.width_m}")
+        if self.shape not in ("round", "flat"):
+            raise ValueError(f"shape must be 'round' or 'flat', got {self.shape!r}")
 
 
 @dataclass(frozen=True)
 class ObjectsConfig:
     """The coloured objects of the scene (stage 3: actions on objects)."""
 
-    # The fridge-door handle, magenta, a bar about 4 cm wide.
+    # The fridge-door handle, magenta, an upright round bar 4 cm across (as the simulator's).
     fridge_handle: ObjectSpec = field(
-        default_factory=lambda: ObjectSpec(colour=_rng(140, 165, s_lo=100, v_lo=60), width_m=0.04)
+        default_factory=lambda: ObjectSpec(
+            colour=_rng(140, 165, s_lo=100, v_lo=60), width_m=0.04, shape="round"
+        )
     )
-    # The cylinder to be grasped, cyan, 8 cm across.
+    # The cylinder to be grasped, cyan, 8 cm across (as the simulator's).
     cylinder: ObjectSpec = field(
-        default_factory=lambda: ObjectSpec(colour=_rng(86, 98, s_lo=120, v_lo=60), width_m=0.08)
+        default_factory=lambda: ObjectSpec(
+            colour=_rng(86, 98, s_lo=120, v_lo=60), width_m=0.08, shape="round"
+        )
     )
 
     def items(self) -> list[tuple[str, ObjectSpec]]:
@@ -259,10 +269,16 @@ class CameraConfig:
     fx_px: float | None = None
     # Vertical focal length, pixels; None: equal to fx (square pixels).
     fy_px: float | None = None
+    # Where the camera sits on the robot, looking along the robot's +x and level, (x, y, z)
+    # metres, frame=robot; None: object positions are given in the camera frame only. A
+    # robot/camera source sets it (and the field of view) from every frame.
+    xyz_on_robot_m: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         if not 0 < self.horizontal_fov_rad < math.pi:
             raise ValueError("horizontal_fov_rad must be in (0, pi)")
+        if self.xyz_on_robot_m is not None and len(self.xyz_on_robot_m) != 3:
+            raise ValueError(f"xyz_on_robot_m needs 3 values, got {self.xyz_on_robot_m}")
         for name in ("fx_px", "fy_px"):
             value = getattr(self, name)
             if value is not None and not value > 0:
@@ -342,7 +358,8 @@ class VisionServiceConfig:
     """The vision service: what it watches and how it publishes."""
 
     # What to watch: "demo" (a rendered demonstration of a synthetic letter, looped), a camera
-    # index ("0"), a video file, a folder of images, or a stream URL.
+    # index ("0"), a video file, a folder of images, a stream URL, or "zenoh:KEY" (frames a
+    # robot publishes on KEY; "zenoh:" alone is robot/camera).
     source: str = "demo"
     # The letter the demo source writes (services.vision.letters.LETTERS) and its writer.
     demo_letter: str = "a"

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import threading
+from collections.abc import Iterator
 from typing import Any
 
 import msgspec
@@ -16,11 +17,18 @@ import zenoh
 from services.vision.config import VisionConfig, VisionServiceConfig
 from services.vision.frames import frames
 from services.vision.pipeline import new_state, process_frame
+from services.vision.robot_camera import (
+    BadFrameError,
+    LatestFrame,
+    decode_frame,
+    with_camera,
+    zenoh_key,
+)
 from shared import keys
 from shared.codec import decode
 from shared.messages import Demonstrator, InfoReply, Markers, Objects, Target
 from shared.rerun_log import RerunSink, open_recording
-from shared.runtime import Publisher, ServiceRuntime, wait_for_services
+from shared.runtime import STOP_POLL_SECS, Publisher, ServiceRuntime, wait_for_services
 from shared.service import serve
 from shared.session import ZenohConfig
 
@@ -109,12 +117,18 @@ def _loop(  # noqa: PLR0917 - the thread's positional arguments
         view = VisionView(rec, image_every=cfg.rerun_image_every)
     state = new_state(vision_cfg)
     count, delay_secs = 0, 0.5
+    key = zenoh_key(cfg.source)
     while not stop.is_set():
         try:
-            for image, t_secs in frames(cfg, stop):
+            source = (
+                _local_frames(cfg, vision_cfg, stop)
+                if key is None
+                else _subscribed_frames(session, key, vision_cfg, stop=stop)
+            )
+            for image, t_secs, frame_cfg in source:
                 count += 1
                 _one_frame(
-                    image, t_secs, state, vision_cfg=vision_cfg, publishers=publishers, view=view
+                    image, t_secs, state, vision_cfg=frame_cfg, publishers=publishers, view=view
                 )
                 if num_frames is not None and count >= num_frames:
                     return
@@ -123,6 +137,44 @@ def _loop(  # noqa: PLR0917 - the thread's positional arguments
             log.warning("the frame source failed (%s); reopening in %.1f s", exc, delay_secs)
             stop.wait(delay_secs)
             delay_secs = min(2 * delay_secs, 10.0)
+
+
+Sourced = tuple[Any, float, VisionConfig]
+
+
+def _local_frames(
+    cfg: VisionServiceConfig, vision_cfg: VisionConfig, stop: threading.Event
+) -> Iterator[Sourced]:
+    """The demo, a camera, a file or a URL: ``frames`` with the configured camera."""
+    for image, t_secs in frames(cfg, stop):
+        yield image, t_secs, vision_cfg
+
+
+def _subscribed_frames(
+    session: zenoh.Session, key: str, vision_cfg: VisionConfig, *, stop: threading.Event
+) -> Iterator[Sourced]:
+    """Frames published on ``key`` (``robot/camera``), newest first, each with its camera.
+
+    A payload that is not a frame is logged and skipped; the subscription ends with the loop.
+    """
+    inbox = LatestFrame()
+    subscriber = session.declare_subscriber(
+        key, lambda sample: inbox.offer(sample.payload.to_bytes())
+    )
+    log.info("watching %s", key)
+    try:
+        while not stop.is_set():
+            payload = inbox.take(timeout_secs=STOP_POLL_SECS)
+            if payload is None:
+                continue
+            try:
+                frame = decode_frame(payload)
+            except BadFrameError as exc:
+                log.warning("skipping a %s payload: %s", key, exc)
+                continue
+            yield frame.image_bgr, frame.t_secs, with_camera(vision_cfg, frame)
+    finally:
+        subscriber.undeclare()
 
 
 def _wait_to_start(

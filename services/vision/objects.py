@@ -3,7 +3,16 @@
 Camera frame: x right, y down, z forward along the optical axis; the principal point is the
 image centre ((w - 1) / 2, (h - 1) / 2) in the pixel-centre convention of ``detect``. Bearing is
 positive to the left and elevation positive upwards, as a robot turning towards the object
-expects. With the object's real width W and its width w in pixels, its depth is z = fx W / w.
+expects. With the object's real width W and its width w in pixels:
+
+- a flat object facing the camera is at depth z = fx W / w;
+- a round upright object (a cylinder, a bar handle) subtends the angle 2a between its edges at
+  u +- w / 2 from every direction, so its axis is r / sin(a) away in the camera's horizontal
+  plane (r = W / 2). Off the axis it looks wider than a flat one (by about 1 / cos(bearing)),
+  which the flat model would read as too near: 13 % at 30 degrees.
+
+With the camera's place on the robot (level, looking along the robot's +x) the position is also
+given in the robot frame (x forward, y left, z up).
 """
 
 from __future__ import annotations
@@ -34,6 +43,8 @@ class ObjectSighting:
     distance_m: float | None
     # Where it is, metres, frame=camera (x right, y down, z forward); None without a width.
     position_m: tuple[float, float, float] | None
+    # The same, frame=robot (x forward, y left, z up); None without a width or a camera pose.
+    position_robot_m: tuple[float, float, float] | None = None
 
 
 def sight_object(
@@ -43,6 +54,7 @@ def sight_object(
     frame_size: tuple[int, int],
     camera: CameraConfig,
     width_m: float | None,
+    shape: str = "flat",
 ) -> ObjectSighting:
     """Turn an object's blob into bearing, elevation and, given its real width, distance.
 
@@ -50,17 +62,21 @@ def sight_object(
         name: the object's name.
         blob: its blob, full-resolution pixels.
         frame_size: (width, height) of the frame, pixels.
-        camera: the pinhole model.
+        camera: the pinhole model (and, if known, where it sits on the robot).
         width_m: the object's real width in metres, or None.
+        shape: "flat" (facing the camera) or "round" (upright and round); see the module.
     """
     fx, fy = camera.focal_px(frame_size[0])
-    x_n = (blob.u_px - (frame_size[0] - 1) / 2.0) / fx
-    y_n = (blob.v_px - (frame_size[1] - 1) / 2.0) / fy
-    depth = distance = position = None
+    cu, cv = (frame_size[0] - 1) / 2.0, (frame_size[1] - 1) / 2.0
+    x_n, y_n = (blob.u_px - cu) / fx, (blob.v_px - cv) / fy
+    depth = distance = position = robot = None
     if width_m is not None and blob.width_px > 0:
-        depth = fx * width_m / blob.width_px
+        depth = _depth_m(blob, x_n, fx=fx, cu=cu, width_m=width_m, shape=shape)
         distance = depth * math.sqrt(1.0 + x_n * x_n + y_n * y_n)
         position = (x_n * depth, y_n * depth, depth)
+        if camera.xyz_on_robot_m is not None:
+            cam = camera.xyz_on_robot_m
+            robot = (cam[0] + position[2], cam[1] - position[0], cam[2] - position[1])
     return ObjectSighting(
         name=name,
         u_px=blob.u_px,
@@ -72,4 +88,17 @@ def sight_object(
         depth_m=depth,
         distance_m=distance,
         position_m=position,
+        position_robot_m=robot,
     )
+
+
+def _depth_m(  # noqa: PLR0917 - keyword-only past the blob and its coordinate
+    blob: Blob, x_n: float, *, fx: float, cu: float, width_m: float, shape: str
+) -> float:
+    """Depth along the optical axis of an object of real width ``width_m``, metres."""
+    if shape != "round":
+        return fx * width_m / blob.width_px
+    left = math.atan((blob.u_px - blob.width_px / 2.0 - cu) / fx)
+    right = math.atan((blob.u_px + blob.width_px / 2.0 - cu) / fx)
+    horizontal_m = (width_m / 2.0) / math.sin((right - left) / 2.0)
+    return horizontal_m / math.sqrt(1.0 + x_n * x_n)

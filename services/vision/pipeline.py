@@ -283,7 +283,14 @@ def _objects(
 ) -> tuple[ObjectSighting, ...]:
     """Return the largest blob of each object colour as a sighting."""
     return tuple(
-        sight_object(name, blobs[name][0], frame_size=size, camera=cfg.camera, width_m=spec.width_m)
+        sight_object(
+            name,
+            blobs[name][0],
+            frame_size=size,
+            camera=cfg.camera,
+            width_m=spec.width_m,
+            shape=spec.shape,
+        )
         for name, spec in cfg.detector.objects.items()
         if blobs.get(name)
     )

@@ -118,5 +118,7 @@ class FrameResult:
 def _object_dict(sighting: ObjectSighting) -> dict[str, Any]:
     out = asdict(sighting)
     out["visible"] = True
-    out["position_m"] = list(sighting.position_m) if sighting.position_m is not None else None
+    for name in ("position_m", "position_robot_m"):
+        value = getattr(sighting, name)
+        out[name] = list(value) if value is not None else None
     return out

@@ -1,4 +1,4 @@
-"""Messages of the robot service: ``robot/state`` and the ``robot/cmd/*`` queryables.
+"""Messages of the robot service: ``robot/state``, ``robot/camera`` and ``robot/cmd/*``.
 
 Every command reply says what was actually commanded after clamping to the robot's limits.
 """
@@ -36,6 +36,25 @@ class RobotState(Stamped):
     arm_power: bool
     #: Unix time of the last packet from the robot, seconds.
     last_packet_t: float
+
+
+class CameraFrame(Stamped):
+    """``robot/camera``: one compressed frame of the robot's camera; ``t`` is its capture time.
+
+    The camera looks along the robot's +x, level (frame: robot, x forward, y left, z up), a
+    pinhole with its principal point at the image centre and square pixels.
+    """
+
+    width_px: Annotated[int, msgspec.Meta(ge=1, le=8192)]
+    height_px: Annotated[int, msgspec.Meta(ge=1, le=8192)]
+    #: How ``image`` is compressed; only ``jpeg`` so far.
+    encoding: Literal["jpeg"]
+    #: The compressed image; base64 in JSON.
+    image: bytes
+    #: Where the camera's optical centre is on the robot, metres, frame=robot.
+    camera_xyz_m: Annotated[list[Finite], msgspec.Meta(min_length=3, max_length=3)]
+    #: Full horizontal field of view, radians.
+    horizontal_fov_rad: Annotated[float, msgspec.Meta(gt=0.0, lt=3.14159)]
 
 
 class ArmCommand(Request):
