@@ -57,6 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_record(sub)
     _add_demo(sub)
     _add_bench(sub)
+    if {"robot", "vision"} <= set(available_services()):
+        _add_camera_check(sub)
     for name in ("robot", "library", "vision"):
         if has_module(name, "commands"):
             importlib.import_module(f"services.{name}.commands").add_commands(sub)
@@ -293,6 +295,24 @@ def _run_bench(args: argparse.Namespace) -> int:
         for name, result in results.items():
             print(f"== {name}")
             print(json.dumps(result, indent=2))
+    return 0
+
+
+def _add_camera_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    check = sub.add_parser(
+        "camera-check",
+        help="vision's object percept on the simulated robot camera, against the truth",
+        description="Render the simulator's camera over a sweep of robot poses, carry each frame "
+        "as robot/camera does (JPEG in JSON), run vision's percept and print its errors against "
+        "World.camera_view (median bearing and distance error, robot-frame position).",
+    )
+    check.set_defaults(func=_run_camera_check)
+
+
+def _run_camera_check(_args: argparse.Namespace) -> int:
+    from services.camera_check import run_sweep, summary  # noqa: PLC0415 - numpy, OpenCV
+
+    print(json.dumps(summary(run_sweep()), indent=2))
     return 0
 
 

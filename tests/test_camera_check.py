@@ -88,3 +88,15 @@ def test_beyond_the_camera_range_nothing_is_seen(name):
     far = check_pose(world, name, pose_seeing(world, name, at=(CFG.camera_range_m + 0.2, 0.0, 0.0)))
     assert near.bearing_rad is not None
     assert far.bearing_rad is None
+
+
+def test_imitate_camera_check_prints_the_summary(sweep, monkeypatch, capsys):
+    import json
+
+    import services.camera_check
+    from services.cli import main
+
+    monkeypatch.setattr(services.camera_check, "run_sweep", lambda: sweep)
+    assert main(["camera-check"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed == json.loads(json.dumps(summary(sweep)))
