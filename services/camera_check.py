@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from services.robot.camera import encode_jpeg
-from services.robot.config import WorldConfig
+from services.robot.config import CameraConfig, WorldConfig
 from services.robot.sim_camera import DEFAULT_SIZE_PX, focal_px, render_camera
 from services.robot.sim_world import Pose2, World, world_to_robot
 from services.vision.config import VisionConfig
@@ -71,7 +71,7 @@ def frame_payload(world: World, pose: Pose2, *, size_px: tuple[int, int], seq: i
         width_px=size_px[0],
         height_px=size_px[1],
         encoding="jpeg",
-        image=encode_jpeg(image, 90),
+        image=encode_jpeg(image, CameraConfig().jpeg_quality),
         camera_xyz_m=list(world.cfg.camera_xyz_m),
         horizontal_fov_rad=world.cfg.camera_fov_rad,
     )
