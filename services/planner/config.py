@@ -32,6 +32,11 @@ class PlannerConfig:
     history: int = 64
     # Snapshots are published at most this often, hertz (at the percepts' rate when slower).
     state_rate_hz: float = 20.0
+    # A watched value is taken once it held for this many snapshots in a row (learning from
+    # what was watched; steadies a value that flickers for a frame).
+    hold_snapshots: int = 3
+    # Demonstrator snapshots kept for learning from what was watched (20 Hz: ~16 minutes).
+    watched_size: int = 20_000
     # A percept older than this is not used for a snapshot, seconds.
     stale_secs: float = 1.0
     # The demonstrator's arm length (shoulder to wrist), metres: the scale of the
@@ -53,6 +58,8 @@ class PlannerConfig:
         _check(self.search in SEARCH_NAMES, f"search must be one of {SEARCH_NAMES}")
         _check(self.max_states >= 100, "max_states must be >= 100")
         _check(self.history >= 4, "history must be >= 4")
+        _check(self.hold_snapshots >= 1, "hold_snapshots must be >= 1")
+        _check(self.watched_size >= 10, "watched_size must be >= 10")
         _check(self.state_rate_hz > 0, "state_rate_hz must be > 0")
         _check(self.stale_secs > 0, "stale_secs must be > 0")
         _check(self.demonstrator_arm_m > 0, "demonstrator_arm_m must be > 0")

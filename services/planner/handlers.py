@@ -12,7 +12,8 @@ from services.planner.library import ActionLibrary
 from services.planner.rehearsal import BRIDGE, STEP, Rehearsal, rehearse
 from services.planner.search import SearchLimitError, plan
 from services.planner.store import ActionStore, from_json, to_json
-from services.planner.values import fact
+from services.planner.values import Value, fact
+from services.planner.watched import WatchedHistory, stabilise
 from services.planner.wire import complex_action, ground_steps, plan_step, state_values
 from shared.codec import BAD_REQUEST, NOT_FOUND, UNREACHABLE, RequestError
 from shared.messages import (
@@ -46,6 +47,8 @@ class PlannerHandlers:
         store: ActionStore,
         *,
         max_states: int = 500_000,
+        watched: WatchedHistory | None = None,
+        hold: int = 3,
         on_plan: OnPlan | None = None,
         on_status: OnStatus | None = None,
     ) -> None:
@@ -54,6 +57,8 @@ class PlannerHandlers:
         self.domain = library.domain
         self.store = store
         self.max_states = max_states
+        self.watched = watched or WatchedHistory()
+        self.hold = hold
         self._on_plan = on_plan or (lambda _name, _steps: None)
         self._on_status = on_status or (lambda _status: None)
         self._seq = 0
@@ -94,8 +99,12 @@ class PlannerHandlers:
 
     def learn(self, request: ActionLearnRequest) -> ActionLearnReply:
         """``actions/learn``: learn and store a complex action; durable when it replies."""
+        demonstration = request.demonstration
+        if request.watched is not None:
+            demonstration = self._watched(request.watched.since_t, request.watched.until_t)
+        assert demonstration is not None  # the request's own check
         try:
-            learnt = learn(self.domain, request.demonstration, objects=request.objects)
+            learnt = learn(self.domain, demonstration, objects=request.objects)
         except LearnError as exc:
             raise RequestError(BAD_REQUEST, str(exc)) from exc
         stored = complex_action(request.name, learnt, created_t=time.time())
@@ -103,6 +112,19 @@ class PlannerHandlers:
         self._on_plan(request.name, list(learnt.steps))
         fields = {f: getattr(stored, f) for f in stored.__struct_fields__}
         return ActionLearnReply(**fields, replaced=replaced)
+
+    def _watched(self, since_t: float, until_t: float | None) -> list[dict[str, Value]]:
+        snapshots = self.watched.window(since_t, until_t)
+        states = stabilise(snapshots, hold=self.hold)
+        if len(states) < 2:
+            span = self.watched.span()
+            seen = "nothing watched yet" if span is None else f"watched {span[0]:.2f}-{span[1]:.2f}"
+            raise RequestError(
+                NOT_FOUND,
+                f"watched: {len(snapshots)} snapshots and no change between {since_t} and "
+                f"{until_t} ({seen})",
+            )
+        return states
 
     def list_complex(self, _request: object) -> ComplexListReply:
         """``actions/complex``: every stored complex action."""

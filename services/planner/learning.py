@@ -10,7 +10,9 @@ explains it, searched first in the machine of each object that changed, then of 
 3. the prediction contradicts the observation: the actions are discarded and the next relation
    is tried.
 
-A change no relation explains is an error naming it. The steps are then made minimal: loops
+A value no action ever makes (the handle going out of view, out of reach) is the world's doing,
+not the demonstrator's: it is not a goal, it is taken as observed. Any other change no relation
+explains is an error naming it. The steps are then made minimal: loops
 (a state met twice) are cut, then any step whose removal leaves a valid plan to the same final
 state is dropped, and a shortest plan to that state replaces them when it is shorter still.
 """
@@ -60,6 +62,8 @@ class Learnt:
     unchanged: int
     #: Steps before minimising.
     observed_steps: int
+    #: Values taken as the world's doing (no action makes them), by the state they came in.
+    exogenous: tuple[tuple[int, str], ...] = ()
 
 
 def _values(facts: frozenset[Fact]) -> dict[str, str]:
@@ -157,10 +161,18 @@ def learn(
     belief, unchanged = init, 0
     steps: list[Action] = []
     explained: list[Explained] = []
+    made = frozenset(f for a in domain.ground(found) for f in a.adds)
+    exogenous: list[tuple[int, str]] = []
     for i in range(1, len(demonstration)):
         observed = domain.planned(demonstration[i], found)
-        if frozenset(fact(n, v) for n, v in observed.items()) <= belief:
-            unchanged += 1
+        facts = frozenset(fact(n, v) for n, v in observed.items())
+        world = sorted(f for f in facts - belief if f not in made)
+        if world:
+            exogenous += [(i, f) for f in world]
+            names = {fact_name(f) for f in world}
+            belief = frozenset(f for f in belief if fact_name(f) not in names) | frozenset(world)
+        if facts <= belief:
+            unchanged += 0 if world else 1
             continue
         result = _explain(ctx, belief, observed, index=i)
         if result is None:
@@ -172,9 +184,23 @@ def learn(
         belief, how = result
         steps += how.actions
         explained.append(how)
-    minimal = minimise(init, steps, belief, ctx=ctx)
-    goal = {n: _typed(ctx, n, v) for n, v in _values(belief).items()}
-    return Learnt(tuple(minimal), start, goal, found, tuple(explained), unchanged, len(steps))
+    if not steps:
+        seen = ", ".join(f for _, f in exogenous) or "nothing changed"
+        raise LearnError(f"demonstration: no change an action makes ({seen})")
+    # The goal is what the steps make: the world's own changes are no part of it.
+    final = found_state(init, steps)
+    minimal = minimise(init, steps, final, ctx=ctx)
+    goal = {n: _typed(ctx, n, v) for n, v in _values(final).items()}
+    return Learnt(
+        tuple(minimal),
+        start,
+        goal,
+        found,
+        tuple(explained),
+        unchanged,
+        len(steps),
+        tuple(exogenous),
+    )
 
 
 def minimise(

@@ -27,6 +27,7 @@ from services.planner.machines import MACHINES_DIR
 from services.planner.percepts import Latest, PerceptBuffer
 from services.planner.readings import demonstrator_reading, robot_reading
 from services.planner.store import ActionStore
+from services.planner.watched import WatchedHistory
 from shared import keys
 from shared.codec import decode, encode
 from shared.messages import (
@@ -101,8 +102,15 @@ def run(
             if view is not None:
                 view.log_plan(name, steps)
 
+        watched = WatchedHistory(cfg.watched_size)
         handlers = PlannerHandlers(
-            library, store, max_states=cfg.max_states, on_plan=on_plan, on_status=on_status
+            library,
+            store,
+            max_states=cfg.max_states,
+            watched=watched,
+            hold=cfg.hold_snapshots,
+            on_plan=on_plan,
+            on_status=on_status,
         )
         _declare(runtime, handlers)
         buffer = PerceptBuffer()
@@ -116,7 +124,9 @@ def run(
             session.declare_subscriber(keys.ROBOT_STATE, typed_callback(RobotState, buffer.robot)),
         ]
         done = threading.Event()
-        loop = _SnapshotLoop(cfg, library, rules, session=session, publish=state_pub.put, view=view)
+        loop = _SnapshotLoop(
+            cfg, library, rules, session=session, publish=state_pub.put, view=view, watched=watched
+        )
         thread = threading.Thread(target=loop.run, args=(buffer, done), name="planner-state")
         thread.start()
 
@@ -163,6 +173,7 @@ class _SnapshotLoop:
         self.session: zenoh.Session = wiring["session"]
         self.publish: Callable[[StateSnapshot], None] = wiring["publish"]
         self.view = wiring["view"]
+        self.watched: WatchedHistory = wiring["watched"]
         self.seq = 0
         self.reach_m: float | None = None
         self.geometry = {
@@ -192,7 +203,8 @@ class _SnapshotLoop:
                 objects, body, arm_m=self.cfg.demonstrator_arm_m, names=self.names
             )
             if reading is not None:
-                self._emit(self.observing, reading, "demonstrator")
+                state = self._emit(self.observing, reading, "demonstrator")
+                self.watched.add(reading.t_secs, state)
         if robot is not None and robot.connected and abs(robot.t - objects.t) <= fresh:
             hand = self._gripper(robot)
             reading = robot_reading(
@@ -205,13 +217,14 @@ class _SnapshotLoop:
             )
             self._emit(self.performing, reading, "robot")
 
-    def _emit(self, generator: StateGenerator, reading: Reading, kind: str) -> None:
+    def _emit(self, generator: StateGenerator, reading: Reading, kind: str) -> dict[str, Any]:
         state = generator.update(reading)
         snapshot = StateSnapshot(t=reading.t_secs, seq=self.seq, state=state, reading=kind)
         self.seq += 1
         self.publish(snapshot)
         if self.view is not None:
             self.view.log_state(snapshot)
+        return state
 
     def _reach(self) -> float:
         if self.reach_m is None:

@@ -64,6 +64,7 @@ def complex_action(name: str, learnt: Learnt, *, created_t: float) -> ComplexAct
         ],
         unchanged=learnt.unchanged,
         observed_steps=learnt.observed_steps,
+        exogenous=[f"{i}: {f}" for i, f in learnt.exogenous],
         created_t=created_t,
     )
 

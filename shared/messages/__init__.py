@@ -21,6 +21,7 @@ from shared.messages.actions import (
     PlanRequest,
     PlanStep,
     RehearsedStep,
+    Watched,
 )
 from shared.messages.common import Empty, ErrorReply, Health, Message, Request, Stamped
 from shared.messages.library import (
@@ -149,4 +150,5 @@ __all__ = [
     "TickInfo",
     "TemplatesReply",
     "TemplatesRequest",
+    "Watched",
 ]

@@ -73,12 +73,32 @@ class PlanReply(Message):
     objects: dict[str, str] = msgspec.field(default_factory=dict)
 
 
+class Watched(Request):
+    """A stretch of what the planner watched (its ``demonstrator`` snapshots), Unix seconds."""
+
+    since_t: Finite
+    #: The end of the stretch; null: up to the latest snapshot.
+    until_t: Finite | None = None
+
+
 class ActionLearnRequest(Request):
-    """``actions/learn``: a demonstration as a sequence of abstract states, oldest first."""
+    """``actions/learn``: a demonstration, given as states or as a stretch of what was watched.
+
+    ``demonstration``: abstract states, oldest first. ``watched``: the planner's own
+    environment-demonstrator snapshots between two times (e.g. while a demonstration played,
+    live or from ``imitate replay``), steadied over ``hold`` snapshots in a row.
+    """
 
     name: Label
-    demonstration: Annotated[list[State], msgspec.Meta(min_length=2, max_length=10000)]
+    demonstration: Annotated[list[State], msgspec.Meta(min_length=2, max_length=10000)] | None = (
+        None
+    )
+    watched: Watched | None = None
     objects: Objects | None = None
+
+    def __post_init__(self) -> None:
+        if (self.demonstration is None) == (self.watched is None):
+            raise ValueError("send either 'demonstration' (a list of states) or 'watched'")
 
 
 class Link(Message):
@@ -114,6 +134,8 @@ class ComplexAction(Message):
     #: Observed states that changed nothing, and the steps before minimising.
     unchanged: int = 0
     observed_steps: int = 0
+    #: Observed values no action makes, taken as the world's doing: ``"<index>: name=value"``.
+    exogenous: list[str] = msgspec.field(default_factory=list)
     created_t: float = 0.0
 
 

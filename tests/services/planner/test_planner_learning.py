@@ -57,6 +57,15 @@ def test_repeated_snapshots_and_a_regrab_still_give_a_minimal_action():
     assert [a.name for a in learnt.steps] == PAPER_DOOR
 
 
+def test_values_no_action_makes_are_the_worlds_doing_not_goals():
+    demo = door_demonstration()
+    demo.append({**demo[-1], f"{H}.reachable": False, f"{H}.visible": False})
+    learnt = learn(DOMAIN, demo)
+    assert [a.name for a in learnt.steps] == PAPER_DOOR
+    assert learnt.exogenous == ((9, f"{H}.reachable=false"), (9, f"{H}.visible=false"))
+    assert learnt.goal[f"{H}.visible"] is True  # the goal is what the steps make
+
+
 def test_gaps_in_a_demonstration_are_bridged_by_several_actions():
     demo = [{f"{H}.visible": False}, {f"{H}.reachable": True, f"{H}.visible": True}]
     learnt = learn(DOMAIN, demo + [{f"{H}.at_hand": True, f"{H}.held": True}])
@@ -86,8 +95,15 @@ def test_a_prediction_that_misses_is_discarded_and_another_object_tried():
 @pytest.mark.parametrize(
     ("demo", "message"),
     [
-        ([{f"{H}.visible": True}, {f"{H}.visible": False}], r"demonstration\[1\].*visible': False"),
+        (
+            [
+                {f"{H}.visible": False, f"{H}.held": False},
+                {f"{H}.door": "open", f"{H}.held": False},
+            ],
+            r"demonstration\[1\]: no action explains the change \{'fridge_handle.door': 'open'\}",
+        ),
         ([{f"{H}.visible": False}], "at least two"),
+        ([{f"{H}.visible": True}, {f"{H}.visible": False}], "no change an action makes"),
         (
             [{f"{H}.visible": False}, {f"{H}.door": "ajar"}],
             r"demonstration\[1\]\['fridge_handle.door'\]",

@@ -141,9 +141,20 @@ BAD = [
         keys.ACTIONS_LEARN,
         {
             "name": "x",
+            "demonstration": [
+                {"fridge_handle.held": False},
+                {"fridge_handle.door": "open", "fridge_handle.held": False},
+            ],
+        },
+        "demonstration[1]: no action explains",
+    ),
+    (
+        keys.ACTIONS_LEARN,
+        {
+            "name": "x",
             "demonstration": [{"fridge_handle.visible": True}, {"fridge_handle.visible": False}],
         },
-        "demonstration[1]",
+        "no change an action makes",
     ),
     (keys.ACTIONS_EXECUTE, {"name": "nothing", "rehearse": True}, "no complex action or task"),
     (keys.ACTIONS_IMPORT, {"json": "{}"}, "json"),
