@@ -144,7 +144,12 @@ class StateGenerator:
         return out
 
     def update(self, reading: Reading) -> dict[str, Value]:
-        """The snapshot of ``reading``; it joins the history."""
+        """The snapshot of ``reading``; it joins the history.
+
+        A reading older than the last one starts the history anew (a recording played back).
+        """
+        if self.history and reading.t_secs < float(self.history[-1]["t_secs"]):
+            self.reset()
         now = self.measure(reading)
         scope = Scope(
             now, {**self.rules.params, **self._params}, list(self.history), list(self.objects)
@@ -160,6 +165,11 @@ class StateGenerator:
                 snapshot[name] = value
         self.history.append(now)
         return snapshot
+
+    def reset(self) -> None:
+        """Forget the history and where objects were first seen."""
+        self.history.clear()
+        self._first_seen.clear()
 
     def measure(self, reading: Reading) -> dict[str, Value]:
         """The measured values of one reading (see ``rules.toml``)."""

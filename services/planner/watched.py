@@ -15,6 +15,9 @@ from collections.abc import Mapping, Sequence
 
 from services.planner.values import Value
 
+#: A snapshot this much older than the last one starts a new stream, seconds.
+RESTART_SECS = 1.0
+
 
 class WatchedHistory:
     """The last ``size`` demonstrator snapshots with their times; thread-safe."""
@@ -25,10 +28,17 @@ class WatchedHistory:
         self._lock = threading.Lock()
 
     def add(self, t_secs: float, state: Mapping[str, Value]) -> None:
-        """Keep one snapshot (times are expected to grow; an older one is dropped)."""
+        """Keep one snapshot.
+
+        Times grow; one more than ``RESTART_SECS`` older than the last starts the history
+        anew (a recording played back: its own times are the ones to learn by), and a
+        smaller step back is dropped.
+        """
         with self._lock:
             if self._items and t_secs < self._items[-1][0]:
-                return
+                if t_secs > self._items[-1][0] - RESTART_SECS:
+                    return
+                self._items.clear()
             self._items.append((t_secs, dict(state)))
 
     def window(self, since_t: float, until_t: float | None = None) -> list[dict[str, Value]]:

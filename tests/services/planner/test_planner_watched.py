@@ -31,6 +31,9 @@ def test_the_history_keeps_a_window_in_time_order():
     assert [s["a.b"] for s in history.window(2.5)] == [3.0, 4.0, 5.0]
     assert history.span() == (2.0, 5.0)
     assert history.window(0.0, 2.0) == [{"a.b": 2.0}]
+    history.add(100.0, {"a.b": 100.0})
+    history.add(10.0, {"a.b": 10.0})  # a recording played back: a new stream
+    assert history.span() == (10.0, 10.0)
 
 
 def door_frames(t0: float):
