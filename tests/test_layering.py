@@ -10,6 +10,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 SERVICES = ("vision", "schema", "library", "planner", "robot")
 # Files of a service that may talk to Zenoh, Rerun or the command line; the rest is domain code.
+# A node too big for one file goes on in node_<part>.py files, wiring as well.
 WIRING = {"node.py", "__main__.py", "commands.py", "bench.py", "rerun_view.py", "demo.py"}
 
 
@@ -48,7 +49,7 @@ def test_services_never_import_each_other(service):
 def test_domain_code_imports_neither_zenoh_nor_rerun(service):
     folder = REPO / "services" / service
     for path in _python_files(folder):
-        if path.name in WIRING:
+        if path.name in WIRING or path.name.startswith("node_"):
             continue
         heavy = {n for n in _imports(path) if n.split(".")[0] in ("zenoh", "rerun")}
         assert not heavy, f"{path.relative_to(REPO)} is domain code but imports {heavy}"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 SEARCH_NAMES = ("astar", "bfs")
 
@@ -10,6 +10,44 @@ SEARCH_NAMES = ("astar", "bfs")
 def _check(ok: bool, message: str) -> None:
     if not ok:
         raise ValueError(message)
+
+
+@dataclass(frozen=True)
+class ExecutionConfig:
+    """How ``actions/execute`` carries actions out on the robot and watches them."""
+
+    # Tries of an action's own motor commands before the inverse function looks for another way.
+    retries: int = 1
+    # Re-plans (a new sequence from the current percept) allowed in one execution.
+    replans: int = 4
+    # How fast Search turns the base, radians per second (positive: left).
+    turn_radps: float = 0.35
+    # How fast Approach drives, metres per second, and how it turns towards the object.
+    approach_mps: float = 0.12
+    centre_gain: float = 1.2
+    # Approach drives only while the object is within this of straight ahead, radians.
+    drive_within_rad: float = 0.35
+    # How far Carry pulls a door, radians (at least the door-open threshold of the rules).
+    carry_angle_rad: float = 1.2
+    # Waypoints of a carried path.
+    carry_points: int = 12
+    # Which side of the handle the door's hinge is, seen from the robot: "right" or "left".
+    hinge_side: str = "right"
+    # The arm is where it was sent when every joint is within this, radians.
+    arm_tolerance_rad: float = 0.05
+    # The arm's home pose (Leave, Home), radians.
+    home_joints_rad: tuple[float, float, float, float, float] = (0.0, 0.6, -1.2, 0.0, 0.6)
+    # Base commands are sent again this often while an action drives (the robot's watchdog).
+    command_period_secs: float = 0.2
+    # A percept is used only when newer than the last command and at most this old, seconds.
+    stale_secs: float = 1.0
+
+    def __post_init__(self) -> None:
+        _check(self.retries >= 0 and self.replans >= 0, "retries and replans must be >= 0")
+        _check(self.carry_points >= 2, "carry_points must be >= 2")
+        _check(self.hinge_side in ("right", "left"), "hinge_side must be right or left")
+        _check(self.command_period_secs > 0 and self.stale_secs > 0, "periods must be > 0")
+        _check(len(self.home_joints_rad) == 5, "home_joints_rad needs 5 values")
 
 
 @dataclass(frozen=True)
@@ -48,6 +86,8 @@ class PlannerConfig:
     # Where the arm base is on the robot (x forward, y left, z up), metres; schema/info's
     # mount replaces it once known.
     arm_in_robot_m: tuple[float, float, float] = (0.105, 0.0, 0.3185)
+    # Carrying actions out on the robot.
+    execution: ExecutionConfig = field(default_factory=ExecutionConfig)
     # Object instances and their types, as vision names them.
     objects: tuple[tuple[str, str], ...] = (
         ("fridge_handle", "fridge_handle"),

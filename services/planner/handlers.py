@@ -7,6 +7,7 @@ import time
 from collections.abc import Callable
 
 from services.planner.actions import Action, Task
+from services.planner.executor import Outcome
 from services.planner.learning import LearnError, learn
 from services.planner.library import ActionLibrary
 from services.planner.rehearsal import BRIDGE, STEP, Rehearsal, rehearse
@@ -15,7 +16,7 @@ from services.planner.store import ActionStore, from_json, to_json
 from services.planner.values import Value, fact
 from services.planner.watched import WatchedHistory, stabilise
 from services.planner.wire import complex_action, ground_steps, plan_step, state_values
-from shared.codec import BAD_REQUEST, NOT_FOUND, UNREACHABLE, RequestError
+from shared.codec import BAD_REQUEST, BUSY, NOT_FOUND, UNREACHABLE, RequestError
 from shared.messages import (
     ActionLearnReply,
     ActionLearnRequest,
@@ -36,6 +37,8 @@ from shared.messages import (
 #: Called with each plan found (its steps) and each status of an execution or rehearsal.
 OnPlan = Callable[[str, list[Action]], None]
 OnStatus = Callable[[ActionStatus], None]
+#: Carries out (name, steps, objects) on the robot; None where there is no robot to run on.
+RunOnRobot = Callable[[str, list[Action], dict[str, str]], Outcome]
 
 
 class PlannerHandlers:
@@ -51,6 +54,7 @@ class PlannerHandlers:
         hold: int = 3,
         on_plan: OnPlan | None = None,
         on_status: OnStatus | None = None,
+        run_on_robot: RunOnRobot | None = None,
     ) -> None:
         """Serve ``library``; learnt complex actions go to ``store``."""
         self.library = library
@@ -61,6 +65,8 @@ class PlannerHandlers:
         self.hold = hold
         self._on_plan = on_plan or (lambda _name, _steps: None)
         self._on_status = on_status or (lambda _status: None)
+        self._run_on_robot = run_on_robot
+        self._executing = threading.Lock()
         self._seq = 0
         self._lock = threading.Lock()
 
@@ -164,14 +170,10 @@ class PlannerHandlers:
         return ActionsImportReply(imported=len(actions), actions=self.store.count())
 
     def execute(self, request: ExecuteRequest) -> ExecuteReply:
-        """``actions/execute``: rehearse a complex action (or a task's plan) in the model."""
-        if not request.rehearse:
-            raise RequestError(
-                UNREACHABLE,
-                "execution on the robot is not built yet; send rehearse: true to run the "
-                "complex action in the model",
-            )
+        """``actions/execute``: a complex action (or a task's plan) on the robot, or rehearsed."""
         steps, init, goal, objects = self._executable(request)
+        if not request.rehearse:
+            return self._on_robot(request.name, steps, objects)
         result = rehearse(self.domain, steps, init, goal=goal, objects=objects)
         self._report(request.name, result)
         done = sum(1 for r in result.steps if r.kind == STEP)
@@ -193,6 +195,24 @@ class PlannerHandlers:
                 )
                 for r in result.steps
             ],
+        )
+
+    def _on_robot(self, name: str, steps: list[Action], objects: dict[str, str]) -> ExecuteReply:
+        if self._run_on_robot is None:
+            raise RequestError(UNREACHABLE, "no robot to execute on; send rehearse: true")
+        if not self._executing.acquire(blocking=False):
+            raise RequestError(BUSY, "an execution is running; wait for its reply")
+        try:
+            outcome = self._run_on_robot(name, steps, objects)
+        finally:
+            self._executing.release()
+        return ExecuteReply(
+            name=name,
+            success=outcome.success,
+            steps_done=outcome.steps_done,
+            retries=outcome.retries,
+            replans=outcome.replans,
+            reason=outcome.reason,
         )
 
     def _executable(

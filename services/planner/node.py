@@ -8,6 +8,7 @@ library of learnt complex actions (``actions/complex``, ``actions/complex/<name>
 
 from __future__ import annotations
 
+import itertools
 import logging
 import threading
 import time
@@ -20,16 +21,17 @@ import zenoh
 
 from services.planner.actions import Action
 from services.planner.config import PlannerConfig
-from services.planner.generator import RULES_FILE, Reading, StateGenerator, load_rules
+from services.planner.executor import Execution, Outcome
+from services.planner.generator import RULES_FILE, load_rules
 from services.planner.handlers import PlannerHandlers
 from services.planner.library import TASKS_FILE, ActionLibrary
 from services.planner.machines import MACHINES_DIR
-from services.planner.percepts import Latest, PerceptBuffer
-from services.planner.readings import demonstrator_reading, robot_reading
+from services.planner.node_motors import SnapshotFeed, ZenohBody
+from services.planner.node_states import SnapshotLoop
+from services.planner.percepts import PerceptBuffer
 from services.planner.store import ActionStore
 from services.planner.watched import WatchedHistory
 from shared import keys
-from shared.codec import decode, encode
 from shared.messages import (
     ActionLearnRequest,
     ActionsImportRequest,
@@ -37,13 +39,9 @@ from shared.messages import (
     Demonstrator,
     Empty,
     ExecuteRequest,
-    FkReply,
-    FkRequest,
-    InfoReply,
     Objects,
     PlanRequest,
     RobotState,
-    StateSnapshot,
 )
 from shared.rerun_log import RerunSink, open_recording
 from shared.runtime import Publisher, ServiceRuntime, typed_callback
@@ -103,6 +101,25 @@ def run(
                 view.log_plan(name, steps)
 
         watched = WatchedHistory(cfg.watched_size)
+        buffer, feed = PerceptBuffer(), SnapshotFeed()
+        loop = SnapshotLoop(
+            cfg,
+            library,
+            rules,
+            session=session,
+            publish=state_pub.put,
+            view=view,
+            watched=watched,
+            feed=feed,
+        )
+        body = ZenohBody(
+            session,
+            percepts=buffer,
+            feed=feed,
+            geometry=lambda: loop.geometry,
+            stale_secs=cfg.execution.stale_secs,
+        )
+        robot_runner = _robot_runner(cfg, library, body, on_status=on_status)
         handlers = PlannerHandlers(
             library,
             store,
@@ -111,9 +128,9 @@ def run(
             hold=cfg.hold_snapshots,
             on_plan=on_plan,
             on_status=on_status,
+            run_on_robot=robot_runner,
         )
         _declare(runtime, handlers)
-        buffer = PerceptBuffer()
         subs = [
             session.declare_subscriber(
                 keys.PERCEPT_OBJECTS, typed_callback(Objects, buffer.objects)
@@ -124,9 +141,6 @@ def run(
             session.declare_subscriber(keys.ROBOT_STATE, typed_callback(RobotState, buffer.robot)),
         ]
         done = threading.Event()
-        loop = _SnapshotLoop(
-            cfg, library, rules, session=session, publish=state_pub.put, view=view, watched=watched
-        )
         thread = threading.Thread(target=loop.run, args=(buffer, done), name="planner-state")
         thread.start()
 
@@ -159,94 +173,35 @@ def _declare(runtime: ServiceRuntime, handlers: PlannerHandlers) -> None:
     runtime.add_queryable(keys.ACTIONS_IMPORT, ActionsImportRequest, handlers.import_)
 
 
-class _SnapshotLoop:
-    """Makes and publishes the snapshots of both readings as object percepts come."""
+def _robot_runner(
+    cfg: PlannerConfig,
+    library: ActionLibrary,
+    body: ZenohBody,
+    *,
+    on_status: Callable[[ActionStatus], None],
+) -> Callable[[str, list[Action], dict[str, str]], Outcome]:
+    seq = itertools.count()
 
-    def __init__(
-        self, cfg: PlannerConfig, library: ActionLibrary, rules: Any, **wiring: Any
-    ) -> None:
-        self.cfg = cfg
-        self.names = dict(cfg.objects)
-        machines = library.domain.machines
-        self.observing = StateGenerator(rules, machines, self.names, history=cfg.history)
-        self.performing = StateGenerator(rules, machines, self.names, history=cfg.history)
-        self.session: zenoh.Session = wiring["session"]
-        self.publish: Callable[[StateSnapshot], None] = wiring["publish"]
-        self.view = wiring["view"]
-        self.watched: WatchedHistory = wiring["watched"]
-        self.seq = 0
-        self.reach_m: float | None = None
-        self.geometry = {
-            "camera_in_arm_m": cfg.camera_in_arm_m,
-            "arm_in_robot_m": cfg.arm_in_robot_m,
-        }
-
-    def run(self, buffer: PerceptBuffer, done: threading.Event) -> None:
-        period = 1.0 / self.cfg.state_rate_hz
-        while not done.is_set():
-            latest = buffer.take(timeout_secs=0.1)
-            if latest is None or latest.objects is None:
-                continue
-            started = time.monotonic()
-            try:
-                self._tick(latest)
-            except Exception:  # noqa: BLE001 - a bad percept must not stop the loop
-                log.exception("state generator failed on a percept")
-            done.wait(max(0.0, period - (time.monotonic() - started)))
-
-    def _tick(self, latest: Latest) -> None:
-        assert latest.objects is not None
-        objects, body, robot = latest.objects, latest.demonstrator, latest.robot
-        fresh = self.cfg.stale_secs
-        if body is not None and abs(body.t - objects.t) <= fresh:
-            reading = demonstrator_reading(
-                objects, body, arm_m=self.cfg.demonstrator_arm_m, names=self.names
+    def run_on_robot(name: str, steps: list[Action], objects: dict[str, str]) -> Outcome:
+        def status(index: int, action: Action, what: str) -> None:
+            on_status(
+                ActionStatus(
+                    t=time.time(),
+                    seq=next(seq),
+                    name=name,
+                    step=index,
+                    action=action.name,
+                    object=action.object,
+                    status=what,
+                )
             )
-            if reading is not None:
-                state = self._emit(self.observing, reading, "demonstrator")
-                self.watched.add(reading.t_secs, state)
-        if robot is not None and robot.connected and abs(robot.t - objects.t) <= fresh:
-            hand = self._gripper(robot)
-            reading = robot_reading(
-                objects,
-                robot,
-                hand_in_arm_m=hand,
-                geometry=self.geometry,
-                reach_m=self._reach(),
-                names=self.names,
-            )
-            self._emit(self.performing, reading, "robot")
 
-    def _emit(self, generator: StateGenerator, reading: Reading, kind: str) -> dict[str, Any]:
-        state = generator.update(reading)
-        snapshot = StateSnapshot(t=reading.t_secs, seq=self.seq, state=state, reading=kind)
-        self.seq += 1
-        self.publish(snapshot)
-        if self.view is not None:
-            self.view.log_state(snapshot)
-        return state
+        execution = Execution(
+            library.domain, body, cfg.execution, objects=objects, on_status=status
+        )
+        return execution.run(steps)
 
-    def _reach(self) -> float:
-        if self.reach_m is None:
-            info = self._ask(keys.SCHEMA_INFO, Empty(), InfoReply)
-            if info is None:
-                return 0.48  # the Pioneer Arm's, until the body schema answers
-            self.reach_m = info.reach_m
-            mount = info.mount.translation_m
-            self.geometry["arm_in_robot_m"] = (mount[0], mount[1], mount[2])
-        return self.reach_m
-
-    def _gripper(self, robot: RobotState) -> tuple[float, float, float] | None:
-        if len(robot.joints_rad) != 5:
-            return None
-        fk = self._ask(keys.SCHEMA_FK, FkRequest(joints=list(robot.joints_rad)), FkReply)
-        return None if fk is None else (fk.pose[0], fk.pose[1], fk.pose[2])
-
-    def _ask(self, key: str, request: Any, reply_type: type[Any]) -> Any:
-        for reply in self.session.get(key, payload=encode(request), timeout=0.5):
-            if reply.ok is not None:
-                return decode(reply.ok.payload.to_bytes(), reply_type)
-        return None
+    return run_on_robot
 
 
 def _view(rec: Any) -> Any:

@@ -23,6 +23,7 @@ class PerceptBuffer:
 
     def __init__(self) -> None:
         self._latest = Latest()
+        self._robot_seq = 0
         self._cond = threading.Condition()
 
     def objects(self, message: Objects) -> None:
@@ -41,6 +42,19 @@ class PerceptBuffer:
         """A new ``robot/state``."""
         with self._cond:
             self._latest.robot = message
+            self._robot_seq += 1
+            self._cond.notify_all()
+
+    def wait_robot(self, *, timeout_secs: float) -> bool:
+        """Wait for the next ``robot/state``; True when one came."""
+        with self._cond:
+            seq = self._robot_seq
+            return self._cond.wait_for(lambda: self._robot_seq != seq, timeout_secs)
+
+    def peek(self) -> Latest:
+        """The latest percepts, without waiting or consuming anything."""
+        with self._cond:
+            return Latest(self._latest.objects, self._latest.demonstrator, self._latest.robot, 0)
 
     def take(self, timeout_secs: float) -> Latest | None:
         """The latest percepts once a new object percept came (None after ``timeout_secs``)."""

@@ -13,7 +13,7 @@ import math
 from collections.abc import Mapping
 
 from services.planner.generator import ObjectReading, Reading, Vec3
-from shared.messages import Demonstrator, Objects, RobotState
+from shared.messages import Demonstrator, ObjectPercept, Objects, RobotState
 
 
 def demonstrator_reading(
@@ -68,6 +68,20 @@ def arm_to_odometry(p_arm: Vec3, state: RobotState, arm_in_robot_m: Vec3) -> Vec
     return (state.x_m + c * x - s * y, state.y_m + s * x + c * y, p_arm[2] + arm_in_robot_m[2])
 
 
+def object_in_arm(o: ObjectPercept, camera_in_arm_m: Vec3, arm_in_robot_m: Vec3) -> Vec3 | None:
+    """Where a seen object is in the arm base frame, metres; None without a position.
+
+    The robot-frame position (the source knew the camera's place on the robot) is preferred to
+    the camera-frame one with the configured camera place.
+    """
+    if o.position_robot_m is not None and len(o.position_robot_m) == 3:
+        x, y, z = o.position_robot_m
+        return (x - arm_in_robot_m[0], y - arm_in_robot_m[1], z - arm_in_robot_m[2])
+    if o.position_m is not None and len(o.position_m) == 3:
+        return camera_to_arm(o.position_m, camera_in_arm_m)
+    return None
+
+
 def robot_reading(
     objects: Objects,
     state: RobotState,
@@ -93,12 +107,14 @@ def robot_reading(
         if o.name not in names:
             continue
         where = None
-        if o.visible and o.position_m is not None and len(o.position_m) == 3:
-            where = arm_to_odometry(camera_to_arm(o.position_m, cam), state, mount)
+        p_arm = object_in_arm(o, cam, mount) if o.visible else None
+        if p_arm is not None:
+            where = arm_to_odometry(p_arm, state, mount)
         seen.append(ObjectReading(o.name, o.visible, where))
     hand = None if hand_in_arm_m is None else arm_to_odometry(hand_in_arm_m, state, mount)
     return Reading(
-        t_secs=max(objects.t, state.t),
+        # As old as its older part: a new robot state does not make an old object percept new.
+        t_secs=min(objects.t, state.t),
         objects=tuple(seen),
         hand_m=hand,
         base_m=arm_to_odometry((0.0, 0.0, 0.0), state, mount),

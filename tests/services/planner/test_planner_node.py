@@ -111,8 +111,11 @@ def test_execute_rehearses_in_the_model_and_reports_status(planner_service, clie
             {"name": "push_cylinder", "rehearse": True, "state": {"cylinder.visible": True}},
         )
         assert [p["kind"] for p in task["predicted"]][0] == "skipped" and task["success"]
-        kind, err = ask_raw(client, keys.ACTIONS_EXECUTE, {"name": "open_fridge"})
-        assert kind == "err" and err["error"] == "unreachable" and "rehearse" in err["message"]
+        # No robot on this router: the execution fails safely, saying why.
+        failed = ask(client, keys.ACTIONS_EXECUTE, {"name": "open_fridge"}, timeout_secs=20)
+        assert not failed["success"] and not failed["rehearsed"]
+        assert "no fresh environment-robot snapshot" in failed["reason"]
+        assert "stopping the robot failed" in failed["reason"]
     finally:
         sub.undeclare()
 
