@@ -228,5 +228,5 @@ BEHAVIOURS: dict[str, Callable[[Motor, Action], bool]] = {
     "Release": _leave,
     "Push": _push,
     "OpenGripper": _open,
-    "Home": _home,
+    "Withdraw": _home,
 }

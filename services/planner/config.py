@@ -35,7 +35,7 @@ class ExecutionConfig:
     hinge_side: str = "right"
     # The arm is where it was sent when every joint is within this, radians.
     arm_tolerance_rad: float = 0.05
-    # The arm's home pose (Leave, Home), radians.
+    # The arm's home pose (Leave, Release, Withdraw), radians.
     home_joints_rad: tuple[float, float, float, float, float] = (0.0, 0.6, -1.2, 0.0, 0.6)
     # Base commands are sent again this often while an action drives (the robot's watchdog).
     command_period_secs: float = 0.2
@@ -64,8 +64,12 @@ class PlannerConfig:
     db_path: str = ""
     # The inverse function's search: "astar" (factored heuristic) or "bfs"; both optimal.
     search: str = "astar"
-    # States one search may generate before it gives up (bounds a query's answer time).
-    max_states: int = 500_000
+    # States one search may generate before it gives up (bounds a query's memory, ~1 kB each).
+    max_states: int = 200_000
+    # Seconds one search may take before it gives up (bounds a query's answer time).
+    max_search_secs: float = 5.0
+    # Object instances one request may name (each multiplies the states to search).
+    max_objects: int = 16
     # Snapshots kept in the percept history (the rules look back over them).
     history: int = 64
     # Snapshots are published at most this often, hertz (at the percepts' rate when slower).
@@ -97,6 +101,8 @@ class PlannerConfig:
     def __post_init__(self) -> None:
         _check(self.search in SEARCH_NAMES, f"search must be one of {SEARCH_NAMES}")
         _check(self.max_states >= 100, "max_states must be >= 100")
+        _check(self.max_search_secs > 0, "max_search_secs must be > 0")
+        _check(self.max_objects >= 1, "max_objects must be >= 1")
         _check(self.history >= 4, "history must be >= 4")
         _check(self.hold_snapshots >= 1, "hold_snapshots must be >= 1")
         _check(self.watched_size >= 10, "watched_size must be >= 10")

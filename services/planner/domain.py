@@ -54,6 +54,8 @@ class Domain:
     ) -> dict[str, str]:
         """Every object instance named in ``states`` (and ``objects``), with its type."""
         found = dict(objects or {})
+        if AGENT in found:
+            raise ValueError(f"objects: {AGENT!r} is the agent, not an object")
         for mtype in found.values():
             if mtype not in self.machines:
                 raise ValueError(f"objects: unknown type {mtype!r}: have {sorted(self.machines)}")

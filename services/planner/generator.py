@@ -103,6 +103,8 @@ def load_rules(path: Path = RULES_FILE) -> RuleSet:
     params = doc.get("params", {})
     if not all(isinstance(v, int | float) for v in params.values()):
         raise RuleError(f"{path}: [params] must be numbers")
+    if not 1 <= params.get("window", 3) <= 32:
+        raise RuleError(f"{path}: [params] window must be from 1 to 32 snapshots")
     return RuleSet(tuple(rules), dict(params))
 
 
@@ -178,9 +180,11 @@ class StateGenerator:
             now["agent.gripper_closed"] = reading.gripper_closed
         _put_xyz(now, "hand", reading.hand_m)
         past = self._past(int(self.rules.params.get("window", 3)))
-        hand_moved = _moved(past, "hand", reading.hand_m)
-        if hand_moved is not None and past is not None:
-            now["hand.speed_mps"] = math.hypot(*hand_moved) / max(1e-6, _dt(past, reading))
+        # No speed over no time: equal stamps (or a replay stepping back) say nothing of motion.
+        dt = 0.0 if past is None else _dt(past, reading)
+        hand_moved = _moved(past, "hand", reading.hand_m) if dt > 0 else None
+        if hand_moved is not None:
+            now["hand.speed_mps"] = math.hypot(*hand_moved) / dt
         for obj in reading.objects:
             if obj.name not in self.objects:
                 continue
@@ -197,15 +201,15 @@ class StateGenerator:
             ):
                 if value is not None:
                     now[key] = value
-            moved = _moved(past, obj.name, p)
-            if moved is not None and past is not None:
-                now[f"{obj.name}.speed_mps"] = math.hypot(*moved) / max(1e-6, _dt(past, reading))
+            moved = _moved(past, obj.name, p) if dt > 0 else None
+            if moved is not None:
+                now[f"{obj.name}.speed_mps"] = math.hypot(*moved) / dt
                 if hand_moved is not None:
                     now[f"{obj.name}.apart_m"] = math.dist(moved, hand_moved)
         return now
 
     def _past(self, window: int) -> dict[str, Value] | None:
-        return self.history[-window] if len(self.history) >= window else None
+        return self.history[-window] if 1 <= window <= len(self.history) else None
 
 
 def _put_xyz(now: dict[str, Value], prefix: str, p: Vec3 | None) -> None:

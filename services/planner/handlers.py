@@ -7,6 +7,7 @@ import time
 from collections.abc import Callable
 
 from services.planner.actions import Action, Task
+from services.planner.config import PlannerConfig
 from services.planner.executor import Outcome
 from services.planner.learning import LearnError, learn
 from services.planner.library import ActionLibrary
@@ -15,7 +16,13 @@ from services.planner.search import SearchLimitError, plan
 from services.planner.store import ActionStore, from_json, to_json
 from services.planner.values import Value, fact
 from services.planner.watched import WatchedHistory, stabilise
-from services.planner.wire import complex_action, ground_steps, plan_step, state_values
+from services.planner.wire import (
+    check_complex,
+    complex_action,
+    ground_steps,
+    plan_step,
+    state_values,
+)
 from shared.codec import BAD_REQUEST, BUSY, NOT_FOUND, UNREACHABLE, RequestError
 from shared.messages import (
     ActionLearnReply,
@@ -49,9 +56,8 @@ class PlannerHandlers:
         library: ActionLibrary,
         store: ActionStore,
         *,
-        max_states: int = 500_000,
+        cfg: PlannerConfig | None = None,
         watched: WatchedHistory | None = None,
-        hold: int = 3,
         on_plan: OnPlan | None = None,
         on_status: OnStatus | None = None,
         run_on_robot: RunOnRobot | None = None,
@@ -60,9 +66,8 @@ class PlannerHandlers:
         self.library = library
         self.domain = library.domain
         self.store = store
-        self.max_states = max_states
+        self.cfg = cfg or PlannerConfig()
         self.watched = watched or WatchedHistory()
-        self.hold = hold
         self._on_plan = on_plan or (lambda _name, _steps: None)
         self._on_status = on_status or (lambda _status: None)
         self._run_on_robot = run_on_robot
@@ -73,21 +78,33 @@ class PlannerHandlers:
     def plan(self, request: PlanRequest) -> PlanReply:
         """``actions/plan``: a shortest plan for a task, or from a state to a goal."""
         task, objects = self._task(request)
+        search = request.search or self.cfg.search
         try:
-            found = plan(task, search=request.search, max_states=self.max_states)
+            found = self._plan(task, search=search)
         except SearchLimitError as exc:
-            return PlanReply(
-                found=False, plan=[], reason=str(exc), search=request.search, objects=objects
-            )
+            return PlanReply(found=False, plan=[], reason=str(exc), search=search, objects=objects)
         if found is None:
             reason = "no sequence of actions reaches the goal from this state"
-            return PlanReply(
-                found=False, plan=[], reason=reason, search=request.search, objects=objects
-            )
+            return PlanReply(found=False, plan=[], reason=reason, search=search, objects=objects)
         self._on_plan(request.task or "plan", found)
-        return PlanReply(
-            found=True, plan=[plan_step(a) for a in found], search=request.search, objects=objects
+        steps = [plan_step(a) for a in found]
+        return PlanReply(found=True, plan=steps, search=search, objects=objects)
+
+    def _plan(self, task: Task, *, search: str | None = None) -> list[Action] | None:
+        return plan(
+            task,
+            search=search or self.cfg.search,
+            max_states=self.cfg.max_states,
+            max_secs=self.cfg.max_search_secs,
         )
+
+    def _objects(self, objects: dict[str, str]) -> dict[str, str]:
+        if len(objects) > self.cfg.max_objects:
+            raise RequestError(
+                BAD_REQUEST,
+                f"objects: {len(objects)} objects; at most {self.cfg.max_objects} in one request",
+            )
+        return objects
 
     def _task(self, request: PlanRequest) -> tuple[Task, dict[str, str]]:
         if request.task is not None:
@@ -99,9 +116,10 @@ class PlannerHandlers:
                 raise RequestError(NOT_FOUND, f"task: {exc.args[0]}") from exc
         assert request.goal is not None  # the request's own check
         try:
-            return self.domain.task(request.state or {}, request.goal, request.objects)
+            task, objects = self.domain.task(request.state or {}, request.goal, request.objects)
         except ValueError as exc:
             raise RequestError(BAD_REQUEST, str(exc)) from exc
+        return task, self._objects(objects)
 
     def learn(self, request: ActionLearnRequest) -> ActionLearnReply:
         """``actions/learn``: learn and store a complex action; durable when it replies."""
@@ -109,10 +127,23 @@ class PlannerHandlers:
         if request.watched is not None:
             demonstration = self._watched(request.watched.since_t, request.watched.until_t)
         assert demonstration is not None  # the request's own check
+        if not request.replace and self.store.get(request.name) is not None:
+            raise RequestError(
+                BAD_REQUEST,
+                f"name: a complex action {request.name!r} exists; "
+                "send replace: true to learn it anew",
+            )
         try:
-            learnt = learn(self.domain, demonstration, objects=request.objects)
+            learnt = learn(
+                self.domain,
+                demonstration,
+                objects=request.objects,
+                search=self.cfg.search,
+                max_states=self.cfg.max_states,
+            )
         except LearnError as exc:
             raise RequestError(BAD_REQUEST, str(exc)) from exc
+        self._objects(dict(learnt.objects))
         stored = complex_action(request.name, learnt, created_t=time.time())
         replaced = self.store.put(stored)
         self._on_plan(request.name, list(learnt.steps))
@@ -121,7 +152,7 @@ class PlannerHandlers:
 
     def _watched(self, since_t: float, until_t: float | None) -> list[dict[str, Value]]:
         snapshots = self.watched.window(since_t, until_t)
-        states = stabilise(snapshots, hold=self.hold)
+        states = stabilise(snapshots, hold=self.cfg.hold_snapshots)
         if len(states) < 2:
             span = self.watched.span()
             seen = "nothing watched yet" if span is None else f"watched {span[0]:.2f}-{span[1]:.2f}"
@@ -162,8 +193,8 @@ class PlannerHandlers:
         """``actions/import``: add (or replace with) exported complex actions."""
         try:
             actions = from_json(request.json)
-            for action in actions:
-                ground_steps(self.domain, action)
+            for i, action in enumerate(actions):
+                check_complex(self.domain, action, field=f"json actions[{i}]")
         except ValueError as exc:
             raise RequestError(BAD_REQUEST, f"json: {exc}") from exc
         self.store.put_many(actions, replace=request.replace)
@@ -171,10 +202,15 @@ class PlannerHandlers:
 
     def execute(self, request: ExecuteRequest) -> ExecuteReply:
         """``actions/execute``: a complex action (or a task's plan) on the robot, or rehearsed."""
-        steps, init, goal, objects = self._executable(request)
-        if not request.rehearse:
-            return self._on_robot(request.name, steps, objects)
-        result = rehearse(self.domain, steps, init, goal=goal, objects=objects)
+        try:
+            steps, init, goal, objects = self._executable(request)
+            if not request.rehearse:
+                return self._on_robot(request.name, steps, objects)
+            result = rehearse(
+                self.domain, steps, init, goal=goal, objects=objects, search=self.cfg.search
+            )
+        except SearchLimitError as exc:
+            raise RequestError(UNREACHABLE, f"the inverse function gave up: {exc}") from exc
         self._report(request.name, result)
         done = sum(1 for r in result.steps if r.kind == STEP)
         return ExecuteReply(
@@ -182,7 +218,7 @@ class PlannerHandlers:
             success=result.success,
             steps_done=done,
             retries=0,
-            replans=sum(1 for r in result.steps if r.kind == BRIDGE),
+            replans=len({r.step for r in result.steps if r.kind == BRIDGE}),
             reason=result.reason,
             rehearsed=True,
             predicted=[
@@ -228,7 +264,7 @@ class PlannerHandlers:
             start, goal = dict(stored.initial), stored.goal
         elif request.name in self.library.tasks:
             task, objects = self.library.task(request.name)
-            steps = plan(task, max_states=self.max_states) or []
+            steps = self._plan(task) or []
             start = state_values(task.init, self.domain, objects)
             goal = dict(self.library.tasks[request.name].goal)
         else:

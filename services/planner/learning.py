@@ -24,7 +24,8 @@ from dataclasses import dataclass, field
 
 from services.planner.actions import Action, Task, run_plan
 from services.planner.domain import Domain
-from services.planner.search import plan
+from services.planner.search import SearchLimitError, plan
+from services.planner.search_common import DEFAULT_MAX_STATES
 from services.planner.values import Fact, State, Value, fact, fact_name, split_name
 
 CONTAINED, EXTENDED, DISCARDED = "contained", "extended", "discarded"
@@ -72,10 +73,14 @@ def _values(facts: frozenset[Fact]) -> dict[str, str]:
 
 
 def _relations(changed: Sequence[str], objects: Mapping[str, str]) -> list[list[str]]:
-    """Object sets to search: each changed object alone, then each other, then all together."""
+    """Object sets to search, in order.
+
+    The agent alone when only it changed, each changed object, each other object, then all.
+    """
     first = list(dict.fromkeys(o for o in changed if o in objects))
     rest = [o for o in sorted(objects) if o not in first]
-    return [[o] for o in first + rest] + ([sorted(objects)] if len(objects) > 1 else [])
+    alone: list[list[str]] = [] if first else [[]]
+    return alone + [[o] for o in first + rest] + ([sorted(objects)] if len(objects) > 1 else [])
 
 
 @dataclass(frozen=True)
@@ -83,6 +88,14 @@ class _Context:
     domain: Domain
     objects: Mapping[str, str]
     search: str
+    max_states: int
+
+    def plan(self, task: Task) -> list[Action] | None:
+        """The inverse function with this learning's search and limit."""
+        try:
+            return plan(task, search=self.search, max_states=self.max_states)
+        except SearchLimitError as exc:
+            raise LearnError(f"the inverse function gave up: {exc}") from exc
 
 
 def _explain(
@@ -96,7 +109,7 @@ def _explain(
     discarded: list[str] = []
     for relation in _relations(changed, ctx.objects):
         actions = ctx.domain.ground({o: ctx.objects[o] for o in relation})
-        found = plan(Task(belief, goal, actions), search=ctx.search)
+        found = ctx.plan(Task(belief, goal, actions))
         if found is None:
             continue
         after = found_state(belief, found)
@@ -111,7 +124,36 @@ def _explain(
         }
         case = EXTENDED if added else CONTAINED
         return after, Explained(index, case, tuple(found), added, tuple(discarded))
-    return None
+    return _explain_whole(ctx, belief, wanted, index=index, discarded=discarded)
+
+
+def _explain_whole(
+    ctx: _Context,
+    belief: frozenset[Fact],
+    wanted: Mapping[str, str],
+    *,
+    index: int,
+    discarded: list[str],
+) -> tuple[frozenset[Fact], Explained] | None:
+    """Last resort: a shortest plan to every observed value, over all the objects.
+
+    The changed values' shortest plan may undo a value that did not change (a push that leaves
+    the hand at the cylinder is a Push and a Reach): asked for everything observed, the
+    inverse function finds the longer plan the observation needs.
+    """
+    goal = frozenset(f"{n}={v}" for n, v in wanted.items())
+    found = ctx.plan(Task(belief, goal, ctx.domain.ground(ctx.objects)))
+    if found is None:
+        return None
+    after = found_state(belief, found)
+    before = _values(belief)
+    added = {
+        n: _typed(ctx, n, v)
+        for n, v in _values(after).items()
+        if n not in wanted and before.get(n) != v
+    }
+    case = EXTENDED if added else CONTAINED
+    return after, Explained(index, case, tuple(found), added, tuple(discarded))
 
 
 def found_state(init: frozenset[Fact], steps: Sequence[Action]) -> frozenset[Fact]:
@@ -135,6 +177,7 @@ def learn(
     *,
     objects: Mapping[str, str] | None = None,
     search: str = "astar",
+    max_states: int = DEFAULT_MAX_STATES,
 ) -> Learnt:
     """Learn the complex action a demonstration shows.
 
@@ -143,6 +186,7 @@ def learn(
         demonstration: observed states, oldest first (at least two).
         objects: types of object instances that their names do not give.
         search: the inverse function's search.
+        max_states: the states one search may generate.
 
     Raises:
         LearnError: a state is malformed, or a change no action explains (named).
@@ -155,7 +199,7 @@ def learn(
             domain.check(state, field=f"demonstration[{i}]", objects=found)
     except ValueError as exc:
         raise LearnError(str(exc)) from exc
-    ctx = _Context(domain, found, search)
+    ctx = _Context(domain, found, search, max_states)
     start = domain.initial(found) | domain.planned(demonstration[0], found)
     init = frozenset(fact(n, v) for n, v in start.items())
     belief, unchanged = init, 0
@@ -216,7 +260,7 @@ def minimise(
             current = shorter
         else:
             i += 1
-    best = plan(Task(init, final, ctx.domain.ground(ctx.objects)), search=ctx.search)
+    best = ctx.plan(Task(init, final, ctx.domain.ground(ctx.objects)))
     return best if best is not None and len(best) < len(current) else current
 
 

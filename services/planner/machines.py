@@ -150,6 +150,11 @@ def _motor(raw: Any, where: str) -> tuple[MotorCall, ...]:
 
 
 def _action(raw: Any, machine: str, parts: dict[str, Any], *, where: str) -> ActionSchema:
+    """One transition of a machine.
+
+    Its conditions and effects name only this machine's variables and the agent's: an action
+    changes one object at most, which the planner's heuristic relies on.
+    """
     variables, states, agent_vars = parts["variables"], parts["states"], parts["agent"]
     name = raw.get("name", "")
     where = f"{where} action {name!r}"

@@ -123,9 +123,8 @@ def run(
         handlers = PlannerHandlers(
             library,
             store,
-            max_states=cfg.max_states,
+            cfg=cfg,
             watched=watched,
-            hold=cfg.hold_snapshots,
             on_plan=on_plan,
             on_status=on_status,
             run_on_robot=robot_runner,

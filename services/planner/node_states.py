@@ -19,11 +19,18 @@ from services.planner.generator import Reading, StateGenerator
 from services.planner.library import ActionLibrary
 from services.planner.node_motors import SnapshotFeed
 from services.planner.percepts import Latest, PerceptBuffer
-from services.planner.readings import demonstrator_reading, robot_reading
+from services.planner.readings import SteadyScale, demonstrator_reading, robot_reading
 from services.planner.watched import WatchedHistory
 from shared import keys
 from shared.codec import decode, encode
-from shared.messages import Empty, FkReply, FkRequest, InfoReply, RobotState, StateSnapshot
+from shared.messages import (
+    Empty,
+    FkReply,
+    FkRequest,
+    InfoReply,
+    RobotState,
+    StateSnapshot,
+)
 
 log = logging.getLogger(__name__)
 
@@ -46,6 +53,7 @@ class SnapshotLoop:
         self.view = wiring["view"]
         self.watched: WatchedHistory = wiring["watched"]
         self.feed: SnapshotFeed = wiring["feed"]
+        self.scale = SteadyScale(cfg.history)
         self.seq = 0
         self.reach_m: float | None = None
         self.geometry = {
@@ -73,7 +81,11 @@ class SnapshotLoop:
         fresh = self.cfg.stale_secs
         if body is not None and abs(body.t - objects.t) <= fresh:
             reading = demonstrator_reading(
-                objects, body, arm_m=self.cfg.demonstrator_arm_m, names=self.names
+                objects,
+                body,
+                arm_m=self.cfg.demonstrator_arm_m,
+                names=self.names,
+                arm_px=self.scale.update(body),
             )
             if reading is not None:
                 snapshot = self._snapshot(self.observing, reading, "demonstrator")

@@ -10,27 +10,62 @@ so that an object does not seem to move when the robot drives.
 from __future__ import annotations
 
 import math
+import statistics
+from collections import deque
 from collections.abc import Mapping
 
 from services.planner.generator import ObjectReading, Reading, Vec3
 from shared.messages import Demonstrator, ObjectPercept, Objects, RobotState
 
 
-def demonstrator_reading(
-    objects: Objects, body: Demonstrator, *, arm_m: float, names: Mapping[str, str]
-) -> Reading | None:
-    """The environment-demonstrator reading; None without a shoulder, a wrist and a scale."""
-    joints = {j.name: (j.u_px, j.v_px) for j in body.joints if j.confidence > 0}
-    shoulder, wrist, elbow = joints.get("shoulder"), joints.get("wrist"), joints.get("elbow")
-    if shoulder is None or wrist is None:
-        return None
+def arm_length_px(body: Demonstrator) -> float | None:
+    """The demonstrator's arm in the image: the learnt limbs, else this frame's, pixels."""
     if body.upper_arm_px and body.forearm_px:
-        arm_px = body.upper_arm_px + body.forearm_px
-    elif elbow is not None:
-        arm_px = math.dist(shoulder, elbow) + math.dist(elbow, wrist)
-    else:
+        return body.upper_arm_px + body.forearm_px
+    joints = {j.name: (j.u_px, j.v_px) for j in body.joints if j.confidence > 0}
+    shoulder, elbow, wrist = (joints.get(n) for n in ("shoulder", "elbow", "wrist"))
+    if shoulder is None or elbow is None or wrist is None:
         return None
-    if arm_px <= 0:
+    return math.dist(shoulder, elbow) + math.dist(elbow, wrist)
+
+
+class SteadyScale:
+    """The median of the demonstrator's arm length over the last frames, pixels.
+
+    One scale for a demonstration: a scale taken frame by frame would move still objects.
+    """
+
+    def __init__(self, size: int = 64) -> None:
+        self._lengths: deque[tuple[float, float]] = deque(maxlen=size)
+
+    def update(self, body: Demonstrator) -> float | None:
+        """Add this frame's arm; return the median (None before any)."""
+        if self._lengths and body.t < self._lengths[-1][0]:
+            self._lengths.clear()  # a recording played back: a new demonstration
+        length = arm_length_px(body)
+        if length is not None and length > 0:
+            self._lengths.append((body.t, length))
+        return statistics.median(v for _, v in self._lengths) if self._lengths else None
+
+
+def demonstrator_reading(
+    objects: Objects,
+    body: Demonstrator,
+    *,
+    arm_m: float,
+    names: Mapping[str, str],
+    arm_px: float | None = None,
+) -> Reading | None:
+    """The environment-demonstrator reading; None without a shoulder, a wrist and a scale.
+
+    ``arm_px`` is the arm's length in pixels to scale by (a steady one, e.g. a median over the
+    demonstration: a scale that changes frame by frame would move still objects); this
+    frame's (:func:`arm_length_px`) when None.
+    """
+    joints = {j.name: (j.u_px, j.v_px) for j in body.joints if j.confidence > 0}
+    shoulder, wrist = joints.get("shoulder"), joints.get("wrist")
+    arm_px = arm_px if arm_px is not None else arm_length_px(body)
+    if shoulder is None or wrist is None or arm_px is None or arm_px <= 0:
         return None
     scale = arm_m / arm_px
 

@@ -22,6 +22,11 @@ Value = bool | int | float | str
 Snapshot = Mapping[str, Value]
 
 
+#: Longest rule text, and deepest nesting: parsing and evaluation recurse on nesting.
+MAX_RULE_CHARS = 1000
+MAX_DEPTH = 40
+
+
 class UnknownValueError(LookupError):
     """A name the expression needs has no value now."""
 
@@ -132,10 +137,16 @@ def compile_rule(text: str, *, where: str) -> ast.expr:
     Raises:
         RuleError: naming ``where``.
     """
+    if len(text) > MAX_RULE_CHARS:
+        raise RuleError(f"{where}: a rule of {len(text)} characters; at most {MAX_RULE_CHARS}")
     try:
         tree = ast.parse(text, mode="eval").body
     except SyntaxError as exc:
         raise RuleError(f"{where}: {exc.msg} in {text!r}") from exc
+    except (RecursionError, MemoryError) as exc:
+        raise RuleError(f"{where}: the expression nests too deep") from exc
+    if _depth(tree) > MAX_DEPTH:
+        raise RuleError(f"{where}: the expression nests deeper than {MAX_DEPTH}")
     for node in ast.walk(tree):
         if isinstance(node, ast.Call):
             fname = node.func.id if isinstance(node.func, ast.Name) else ""
@@ -169,6 +180,15 @@ _ALLOWED = (
     *_BINARY,
     *_COMPARE,
 )
+
+
+def _depth(tree: ast.AST) -> int:
+    deepest, stack = 0, [(tree, 1)]
+    while stack:
+        node, depth = stack.pop()
+        deepest = max(deepest, depth)
+        stack += [(child, depth + 1) for child in ast.iter_child_nodes(node)]
+    return deepest
 
 
 def evaluate(node: ast.expr, scope: Scope) -> Value:

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from services.planner.actions import Action, Task
 from services.planner.search_astar import astar
 from services.planner.search_bfs import bfs
-from services.planner.search_common import DEFAULT_MAX_STATES, SearchLimitError
+from services.planner.search_common import DEFAULT_MAX_SECS, DEFAULT_MAX_STATES, SearchLimitError
 
 Search = Callable[..., list[Action] | None]
 SEARCHES: dict[str, Search] = {"astar": astar, "bfs": bfs}
@@ -41,7 +41,11 @@ def relevant(task: Task) -> Task:
 
 
 def plan(
-    task: Task, *, search: str = "astar", max_states: int = DEFAULT_MAX_STATES
+    task: Task,
+    *,
+    search: str = "astar",
+    max_states: int = DEFAULT_MAX_STATES,
+    max_secs: float | None = DEFAULT_MAX_SECS,
 ) -> list[Action] | None:
     """A shortest plan for ``task`` with the named search, or None when there is none.
 
@@ -49,4 +53,4 @@ def plan(
         KeyError: an unknown search name.
         SearchLimitError: the search ran out of states.
     """
-    return SEARCHES[search](relevant(task), max_states=max_states)
+    return SEARCHES[search](relevant(task), max_states=max_states, max_secs=max_secs)

@@ -8,23 +8,27 @@ import itertools
 from services.planner.actions import Action, Task
 from services.planner.heuristic import DEAD_END, object_distance
 from services.planner.search_common import (
+    DEFAULT_MAX_SECS,
     DEFAULT_MAX_STATES,
+    Budget,
     Parents,
-    SearchLimitError,
     State,
     extract,
 )
 
 
-def astar(task: Task, *, max_states: int = DEFAULT_MAX_STATES) -> list[Action] | None:
+def astar(
+    task: Task, *, max_states: int = DEFAULT_MAX_STATES, max_secs: float | None = DEFAULT_MAX_SECS
+) -> list[Action] | None:
     """A shortest plan of ``task``, or None when its goal cannot be reached.
 
     Ties on f = g + h go to the deeper state, so that on the long plateaus of equally good
     interleavings the search runs to a goal instead of widening.
 
     Raises:
-        SearchLimitError: more than ``max_states`` states were generated.
+        SearchLimitError: more than ``max_states`` states were generated, or ``max_secs`` passed.
     """
+    budget = Budget("A*", max_states, max_secs)
     h = object_distance(task)
     parents: Parents = {task.init: None}
     best_g = {task.init: 0}
@@ -52,7 +56,6 @@ def astar(task: Task, *, max_states: int = DEFAULT_MAX_STATES) -> list[Action] |
                 continue
             best_g[child] = g + 1
             parents[child] = (state, action)
-            if len(parents) > max_states:
-                raise SearchLimitError(f"A* stopped after {max_states} states")
+            budget.spend(len(parents))
             heapq.heappush(heap, (g + 1 + hc, -(g + 1), next(tie), child))
     return None

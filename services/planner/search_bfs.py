@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections import deque
 
 from services.planner.actions import Action, Task
-from services.planner.search_common import DEFAULT_MAX_STATES, SearchLimitError
+from services.planner.search_common import DEFAULT_MAX_SECS, DEFAULT_MAX_STATES, Budget
 from services.planner.values import Fact
 
 
@@ -29,15 +29,18 @@ def _bits(task: Task) -> tuple[int, int, list[tuple[int, int, int, Action]]]:
     return mask(task.init), mask(task.goal), moves
 
 
-def bfs(task: Task, *, max_states: int = DEFAULT_MAX_STATES) -> list[Action] | None:
+def bfs(
+    task: Task, *, max_states: int = DEFAULT_MAX_STATES, max_secs: float | None = DEFAULT_MAX_SECS
+) -> list[Action] | None:
     """The shortest plan of ``task``, or None when its goal cannot be reached.
 
     The goal is tested when a state is generated: every state of depth d is generated before
     any of depth d + 1, so the first goal state generated is at the least depth.
 
     Raises:
-        SearchLimitError: more than ``max_states`` states were generated.
+        SearchLimitError: more than ``max_states`` states were generated, or ``max_secs`` passed.
     """
+    budget = Budget("breadth-first search", max_states, max_secs)
     if task.reached(task.init):
         return []
     init, goal, moves = _bits(task)
@@ -54,8 +57,7 @@ def bfs(task: Task, *, max_states: int = DEFAULT_MAX_STATES) -> list[Action] | N
             parents[child] = (state, action)
             if goal & child == goal:
                 return _extract(parents, child)
-            if len(parents) > max_states:
-                raise SearchLimitError(f"breadth-first search stopped after {max_states} states")
+            budget.spend(len(parents))
             queue.append(child)
     return None
 

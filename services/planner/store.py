@@ -102,12 +102,14 @@ def from_json(text: str) -> list[ComplexAction]:
         ValueError: not this format, or an entry is not a complex action.
     """
     try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"not JSON: {exc}") from exc
-    if not isinstance(doc, dict) or doc.get("format") != JSON_FORMAT:
-        raise ValueError(f"not an {JSON_FORMAT} document")
-    try:
-        return [msgspec.convert(item, type=ComplexAction) for item in doc.get("actions", [])]
-    except msgspec.ValidationError as exc:
-        raise ValueError(f"not a complex action: {exc}") from exc
+        doc = msgspec.json.decode(text, type=_Export)
+    except (msgspec.DecodeError, msgspec.ValidationError) as exc:
+        raise ValueError(f"not an {JSON_FORMAT} document: {exc}") from exc
+    if doc.format != JSON_FORMAT:
+        raise ValueError(f"not an {JSON_FORMAT} document (format {doc.format!r})")
+    return doc.actions
+
+
+class _Export(msgspec.Struct):
+    format: str
+    actions: list[ComplexAction]

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 
-from services.planner.actions import Action
+from services.planner.actions import Action, run_plan
 from services.planner.domain import Domain
 from services.planner.learning import Learnt
 from services.planner.values import Fact, Value, fact, fact_name
@@ -85,6 +86,30 @@ def ground_steps(domain: Domain, stored: ComplexAction) -> list[Action]:
             )
         out.append(action)
     return out
+
+
+def check_complex(domain: Domain, action: ComplexAction, *, field: str) -> None:
+    """Check a complex action from outside (an import) as learning would have made it.
+
+    Raises:
+        ValueError: naming ``field`` and what is wrong.
+    """
+    if not _LABEL.match(action.name):
+        raise ValueError(f"{field}.name: {action.name!r} is not a name (one key chunk)")
+    try:
+        objects = domain.objects_of(action.initial, action.goal, objects=action.objects)
+        domain.check(action.initial, field=f"{field}.initial", objects=objects)
+        domain.check(action.goal, field=f"{field}.goal", objects=objects)
+        steps = ground_steps(domain, action)
+    except (ValueError, KeyError) as exc:
+        raise ValueError(f"{field}: {exc}") from exc
+    start = domain.initial(objects) | domain.planned(action.initial, objects)
+    states = run_plan(frozenset(fact(n, v) for n, v in start.items()), steps)
+    if states is None:
+        raise ValueError(f"{field}.steps: a step's pre-conditions do not hold where it comes")
+
+
+_LABEL = re.compile(r"^[^/*$#?\s]{1,64}$")
 
 
 def state_values(

@@ -34,7 +34,8 @@ class PlanRequest(Request):
     goal: State | None = None
     task: Label | None = None
     objects: Objects | None = None
-    search: SearchName = "astar"
+    #: The inverse function's search; null: the planner's configured one (A*).
+    search: SearchName | None = None
 
     def __post_init__(self) -> None:
         if (self.task is None) == (self.goal is None):
@@ -95,6 +96,8 @@ class ActionLearnRequest(Request):
     )
     watched: Watched | None = None
     objects: Objects | None = None
+    #: Learn over a stored complex action of the same name (refused otherwise).
+    replace: bool = False
 
     def __post_init__(self) -> None:
         if (self.demonstration is None) == (self.watched is None):

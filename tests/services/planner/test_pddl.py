@@ -71,12 +71,12 @@ def test_open_door_steps_map_back() -> None:
 
 
 def test_agent_actions_without_parameters_solve() -> None:
-    state = {"agent.arm": "out", "agent.gripper": "closed", "agent.holding": False}
-    task, objects = DOMAIN.task(state, {"agent.arm": "home", "agent.gripper": "open"}, {})
+    state = {"agent.gripper": "closed", "agent.holding": False}
+    task, objects = DOMAIN.task(state, {"agent.gripper": "open"}, {})
     domain_text, problem_text, table = export(DOMAIN, task, objects)
     steps = pyperplan_bfs(domain_text, problem_text)
     assert steps is not None
-    assert sorted(a.label for a in table.plan(steps, task)) == ["Home()", "OpenGripper()"]
+    assert [a.label for a in table.plan(steps, task)] == ["OpenGripper()"]
 
 
 def test_shared_predicates_take_object_and_actions_get_their_type() -> None:

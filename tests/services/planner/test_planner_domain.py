@@ -197,3 +197,45 @@ def test_astar_is_as_short_as_bfs_and_its_heuristic_never_overestimates(objects,
     short, fast = plan(task, search="bfs"), plan(task, search="astar")
     assert short is not None and fast is not None and len(short) == len(fast)
     assert object_distance(task)(task.init) <= len(short)
+
+
+def test_the_hand_is_at_one_object_at_a_time():
+    # Holding one cylinder while the hand is at another is a state no action reaches.
+    task, _ = DOMAIN.task({}, {"cylinder_1.held": True, "cylinder_2.at_hand": True})
+    assert plan(task, search="bfs") is None
+
+
+def test_the_agent_is_not_an_object():
+    with pytest.raises(ValueError, match="'agent' is the agent"):
+        DOMAIN.task({}, {"cylinder.visible": True}, {"agent": "cylinder"})
+
+
+def test_a_search_stops_at_its_time_limit():
+    goal = {f"cylinder_{i}.location": "place" for i in range(8)}
+    task, _ = DOMAIN.task({}, goal)
+    with pytest.raises(SearchLimitError, match="s$"):
+        plan(task, search="astar", max_states=10**9, max_secs=0.05)
+
+
+@given(
+    st.lists(
+        st.sampled_from(["fridge_handle", "cylinder", "cylinder_2"]),
+        min_size=1,
+        max_size=3,
+        unique=True,
+    ),
+    st.randoms(use_true_random=False),
+)
+def test_the_heuristic_is_consistent_along_every_step(objects, rng):
+    task, _ = DOMAIN.task({}, {f"{o}.visible": True for o in objects})
+    goal_task, _ = DOMAIN.task({}, {f"{objects[0]}.held": True, f"{objects[-1]}.visible": True})
+    h = object_distance(goal_task)
+    state = task.init
+    for _ in range(25):
+        moves = [a for a in goal_task.actions if a.applicable(state)]
+        if not moves:
+            break
+        action = rng.choice(moves)
+        after = action.apply(state)
+        assert h(state) <= 1 + h(after)
+        state = after

@@ -15,7 +15,12 @@ from services.planner.generator import (
     load_rules,
 )
 from services.planner.learning import learn
-from services.planner.readings import arm_to_odometry, camera_to_arm, demonstrator_reading
+from services.planner.readings import (
+    SteadyScale,
+    arm_to_odometry,
+    camera_to_arm,
+    demonstrator_reading,
+)
 from services.planner.rules import RuleError, Scope, compile_rule, evaluate
 from shared.messages import Demonstrator, DemonstratorJoint, ObjectPercept, Objects, RobotState
 
@@ -183,3 +188,57 @@ def test_a_wrong_rules_file_is_refused_with_the_rule(tmp_path):
     path.write_text(RULES_FILE.read_text().replace('"{o}.seen"', '"{o}.seen and eval(1)"'))
     with pytest.raises(RuleError, match=r"rules\[0\]"):
         load_rules(path)
+
+
+def test_no_speed_is_read_over_no_time():
+    gen = StateGenerator(RULES, DOMAIN.machines, OBJECTS)
+    for i, x in enumerate((0.50, 0.50, 0.50, 0.501)):
+        hand = (x, 0.0, 0.3)
+        snap = gen.update(
+            Reading(
+                1.0 if i else 0.9,
+                (ObjectReading("fridge_handle", True, hand),),
+                hand_m=hand,
+                reach_m=0.48,
+            )
+        )
+    assert snap["fridge_handle.held"] is False and snap["fridge_handle.carrying"] is False
+
+
+def test_a_rules_window_out_of_range_is_refused(tmp_path):
+    path = tmp_path / "rules.toml"
+    path.write_text(RULES_FILE.read_text().replace("window = 3", "window = 0"))
+    with pytest.raises(RuleError, match="window"):
+        load_rules(path)
+
+
+def test_a_still_handle_stays_shut_when_the_arm_looks_shorter():
+    joints = [
+        DemonstratorJoint(name="shoulder", u_px=100, v_px=100, confidence=1.0),
+        DemonstratorJoint(name="wrist", u_px=300, v_px=100, confidence=1.0),
+    ]
+    gen, scale = StateGenerator(RULES, DOMAIN.machines, OBJECTS), SteadyScale()
+    handle = ObjectPercept(
+        name="fridge_handle",
+        u_px=900,
+        v_px=100,
+        area_px=50,
+        bearing_rad=0,
+        distance_m=None,
+        visible=True,
+    )
+    for i, arm_px in enumerate((300.0, 300.0, 300.0, 280.0, 260.0, 240.0)):
+        body = Demonstrator(
+            t=float(i),
+            seq=i,
+            joints=joints,
+            arm_side="right",
+            upper_arm_px=arm_px / 2,
+            forearm_px=arm_px / 2,
+        )
+        objects = Objects(t=float(i), seq=i, objects=[handle])
+        snap = gen.update(
+            demonstrator_reading(objects, body, arm_m=0.6, names=OBJECTS, arm_px=scale.update(body))
+        )
+    # Frame by frame, 900 px * (0.6 / 240 - 0.6 / 300) = 0.45 m of apparent motion: "open".
+    assert snap["fridge_handle.door"] == "shut"

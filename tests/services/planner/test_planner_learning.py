@@ -96,11 +96,8 @@ def test_a_prediction_that_misses_is_discarded_and_another_object_tried():
     ("demo", "message"),
     [
         (
-            [
-                {f"{H}.visible": False, f"{H}.held": False},
-                {f"{H}.door": "open", f"{H}.held": False},
-            ],
-            r"demonstration\[1\]: no action explains the change \{'fridge_handle.door': 'open'\}",
+            [{f"{H}.held": False}, {f"{H}.held": True, "agent.gripper": "open"}],
+            r"demonstration\[1\]: no action explains the change \{'fridge_handle.held': True\}",
         ),
         ([{f"{H}.visible": False}], "at least two"),
         ([{f"{H}.visible": True}, {f"{H}.visible": False}], "no change an action makes"),
@@ -151,3 +148,16 @@ def test_rehearsal_stops_and_says_why_when_no_action_helps():
     result = rehearse(DOMAIN, learnt.steps, stuck, goal=frozenset(), objects=learnt.objects)
     assert not result.success
     assert "Reach(fridge_handle)" in result.reason and "agent.arm=home" in result.reason
+
+
+def test_a_change_of_the_agent_alone_is_explained_by_its_own_actions():
+    learnt = learn(DOMAIN, [{"agent.gripper": "closed"}, {"agent.gripper": "open"}])
+    assert [a.label for a in learnt.steps] == ["OpenGripper()"]
+
+
+def test_a_change_whose_shortest_plan_undoes_a_kept_value_takes_the_longer_plan():
+    c = "cylinder"
+    near = {f"{c}.visible": True, f"{c}.reachable": True, f"{c}.at_hand": True, "agent.arm": "out"}
+    pushed = {f"{c}.location": "pushed", f"{c}.at_hand": True, "agent.arm": "out"}
+    learnt = learn(DOMAIN, [near, pushed])
+    assert [a.name for a in learnt.steps] == ["Push", "Reach"]

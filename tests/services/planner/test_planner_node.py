@@ -146,7 +146,7 @@ BAD = [
             "name": "x",
             "demonstration": [
                 {"fridge_handle.held": False},
-                {"fridge_handle.door": "open", "fridge_handle.held": False},
+                {"fridge_handle.held": True, "agent.gripper": "open"},
             ],
         },
         "demonstration[1]: no action explains",
