@@ -232,3 +232,33 @@ def test_percept_state_follows_the_percepts_with_t_and_seq(planner_service, clie
         sub.undeclare()
         objects_pub.undeclare()
         body_pub.undeclare()
+
+
+def test_import_refuses_what_learning_could_not_have_made(planner_service, client):
+    planner_service()
+    ask(client, keys.ACTIONS_LEARN, {"name": "door", "demonstration": door_demonstration()})
+    kind, err = ask_raw(
+        client, keys.ACTIONS_LEARN, {"name": "door", "demonstration": door_demonstration()}
+    )
+    assert kind == "err" and "replace: true" in err["message"]
+    again = ask(
+        client,
+        keys.ACTIONS_LEARN,
+        {"name": "door", "demonstration": door_demonstration(), "replace": True},
+    )
+    assert again["replaced"] is True
+    doc = json.loads(ask(client, keys.ACTIONS_EXPORT)["json"])
+    good = doc["actions"][0]
+    broken = [
+        {**good, "name": "a/b*"},
+        {**good, "initial": {**good["initial"], "fridge_handle.bogus": True}},
+        {**good, "steps": list(reversed(good["steps"]))},
+        {**good, "objects": {"fridge_handle": "teapot"}},
+    ]
+    for action in broken:
+        text = json.dumps({**doc, "actions": [action]})
+        kind, err = ask_raw(client, keys.ACTIONS_IMPORT, {"json": text, "replace": True})
+        assert kind == "err" and err["error"] == "bad_request", err
+    kind, err = ask_raw(client, keys.ACTIONS_IMPORT, {"json": "[" * 100_000})
+    assert kind == "err" and err["error"] == "bad_request"
+    assert [a["name"] for a in ask(client, keys.ACTIONS_COMPLEX)["actions"]] == ["door"]
