@@ -1,4 +1,4 @@
-"""Configuration of the robot service: driver, simulator, world and service settings.
+"""Configuration of the robot service: driver, simulator and service settings.
 
 Plain frozen dataclasses, validated in ``__post_init__``; defaults are the safe choice. Units are
 in the field names. Numbers marked *invented* are not in any source (spec §5.4, §10 item 3): they
@@ -12,6 +12,23 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from services.robot.armpac import JointInfo
+from services.robot.faults import FaultConfig
+from services.robot.world_config import CameraConfig, WorldConfig
+from services.robot.world_config import require_positive as _positive
+
+# WorldConfig, CameraConfig and FaultConfig live in their own modules; imported from here too.
+__all__ = [
+    "INVENTED_ARM_JOINTS",
+    "CameraConfig",
+    "FaultConfig",
+    "JointLimit",
+    "PioneerConfig",
+    "RobotParams",
+    "RobotServiceConfig",
+    "SimConfig",
+    "SimFaults",
+    "WorldConfig",
+]
 
 # Invented ARMINFO values for the simulated Pioneer Arm (joints 1..6; 6 = gripper fingers).
 # Each: speed ms/tick, home, min, center, max, ticksPer90. Homes form a folded pose with the
@@ -66,57 +83,6 @@ class JointLimit:
 
 def _default_joint_limits() -> tuple[JointLimit, ...]:
     return tuple(JointLimit(-math.pi / 2, math.pi / 2) for _ in range(5))
-
-
-@dataclass(frozen=True)
-class WorldConfig:
-    """The simulator's small world; frame: x forward of the robot's start pose, y left, z up."""
-
-    # Vertical hinge axis of the fridge door, (x, y) metres.
-    hinge_xy_m: tuple[float, float] = (1.2, -0.35)
-    # Distance from the hinge to the door handle, metres.
-    door_width_m: float = 0.3
-    # Direction hinge -> handle with the door shut, radians; opening turns it counter-clockwise.
-    door_closed_dir_rad: float = math.pi / 2
-    # The door stops at this opening angle, radians.
-    door_max_open_rad: float = math.radians(110)
-    # Handle height above the floor (its centre), metres.
-    handle_height_m: float = 0.35
-    # The handle is an upright round bar: radius (4 cm across, vision's fridge_handle width_m)
-    # and length, metres.
-    handle_radius_m: float = 0.02
-    handle_length_m: float = 0.2
-    # Depth of the fridge body behind the door (towards +x), its height and the door's
-    # thickness, metres (the camera draws them; the sonar sees their outline).
-    fridge_depth_m: float = 0.4
-    fridge_height_m: float = 0.85
-    door_thickness_m: float = 0.03
-    # Cylinder centre on the floor, (x, y) metres.
-    cylinder_xy_m: tuple[float, float] = (1.0, 0.5)
-    # Cylinder radius (8 cm across, vision's cylinder width_m) and height, metres.
-    cylinder_radius_m: float = 0.04
-    cylinder_height_m: float = 0.12
-    # Camera on the robot's nose, (x, y, z) metres in the robot frame, looking along +x.
-    camera_xyz_m: tuple[float, float, float] = (0.22, 0.0, 0.3)
-    # Full horizontal field of view and the range at which colour blobs are still found.
-    camera_fov_rad: float = math.radians(60)
-    camera_range_m: float = 4.0
-    # The gripper grabs an object whose grasp point is within this distance of the tip.
-    grasp_radius_m: float = 0.05
-    # A carried door handle slips out when the tip is further than this from the door's arc.
-    slip_distance_m: float = 0.06
-    # Half the side of the square room (walls seen by the sonar), metres.
-    room_half_size_m: float = 3.0
-
-    def __post_init__(self) -> None:
-        for name in ("door_width_m", "cylinder_radius_m", "cylinder_height_m", "camera_range_m"):
-            _positive(name, getattr(self, name))
-        for name in ("handle_radius_m", "handle_length_m", "fridge_height_m", "door_thickness_m"):
-            _positive(name, getattr(self, name))
-        _positive("grasp_radius_m", self.grasp_radius_m)
-        _positive("slip_distance_m", self.slip_distance_m)
-        if not 0 < self.camera_fov_rad < math.pi:
-            raise ValueError(f"camera_fov_rad must be in (0, pi), got {self.camera_fov_rad}")
 
 
 @dataclass(frozen=True)
@@ -305,32 +271,6 @@ class PioneerConfig:
 
 
 @dataclass(frozen=True)
-class CameraConfig:
-    """``robot/camera``: the simulator's rendering of what the robot's camera sees, as JPEG."""
-
-    # Publish when the robot is simulated in this process (robot_type sim, port_url sim or
-    # sim+pty) and OpenCV is installed to encode JPEG; otherwise the service says why, once.
-    enabled: bool = True
-    # Frames per second (DROP congestion: a slow subscriber loses frames, not the robot time).
-    rate_hz: float = 10.0
-    # Image size, pixels.
-    width_px: int = 640
-    height_px: int = 480
-    # JPEG quality, 1..100 (chroma is not subsampled, so colour edges stay sharp).
-    jpeg_quality: int = 90
-
-    def __post_init__(self) -> None:
-        if not 0.0 < self.rate_hz <= 60.0:
-            raise ValueError(f"camera rate_hz must be in (0, 60], got {self.rate_hz}")
-        if not (8 <= self.width_px <= 4096 and 8 <= self.height_px <= 4096):
-            raise ValueError(
-                f"camera size must be 8..4096 px a side, got {self.width_px}x{self.height_px}"
-            )
-        if not 1 <= self.jpeg_quality <= 100:
-            raise ValueError(f"jpeg_quality must be 1..100, got {self.jpeg_quality}")
-
-
-@dataclass(frozen=True)
 class RobotServiceConfig:
     """What the robot service node runs with."""
 
@@ -344,8 +284,3 @@ class RobotServiceConfig:
     def __post_init__(self) -> None:
         if self.state_rate_hz < 10.0:
             raise ValueError(f"state_rate_hz must be >= 10 (contract), got {self.state_rate_hz}")
-
-
-def _positive(name: str, value: float) -> None:
-    if not value > 0:
-        raise ValueError(f"{name} must be > 0, got {value}")

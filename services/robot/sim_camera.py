@@ -11,8 +11,9 @@ their real sizes, so vision's known-width distance works; the fridge body (white
 Every shape is an upright prism (box or round), so a ray's horizontal path depends on its image
 column only and its height on its row: each shape costs one pass over the columns and one
 broadcast over the pixels. Simplifications, as ``World.camera_view``: the coloured objects are
-never occluded (they are drawn last), an object further than ``camera_range_m`` is not drawn,
-and neither the robot's arm nor its body is drawn. numpy only: no OpenCV.
+never occluded (they are drawn last) unless the ``hide_object`` fault hides one, an object
+further than ``camera_range_m`` is not drawn, and neither the robot's arm nor its body is
+drawn. numpy only: no OpenCV.
 """
 
 from __future__ import annotations
@@ -166,13 +167,14 @@ def _objects(world: World, rays: Rays) -> list[tuple[float, Depth, Colour]]:
     hx, hy, hz = world.handle_xyz_m()
     cx, cy, cz = world.cylinder_xyz_m
     shapes = [
-        ((hx, hy), cfg.handle_radius_m, hz, cfg.handle_length_m, HANDLE_BGR),
-        ((cx, cy), cfg.cylinder_radius_m, cz, cfg.cylinder_height_m, CYLINDER_BGR),
+        ("fridge_handle", (hx, hy), cfg.handle_radius_m, hz, cfg.handle_length_m, HANDLE_BGR),
+        ("cylinder", (cx, cy), cfg.cylinder_radius_m, cz, cfg.cylinder_height_m, CYLINDER_BGR),
     ]
     out = []
-    for centre, radius, z_mid, length, colour in shapes:
+    for name, centre, radius, z_mid, length, colour in shapes:
         distance = math.hypot(centre[0] - rays.origin_m[0], centre[1] - rays.origin_m[1])
-        if distance > cfg.camera_range_m:
+        # Out of range, or hidden on purpose (the hide_object fault), as World.camera_view says.
+        if distance > cfg.camera_range_m or world.hidden(name):
             continue
         span = _circle_span(rays, centre, radius)
         depth = _prism_depth(rays, span, (z_mid - length / 2, z_mid + length / 2))

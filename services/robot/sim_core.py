@@ -42,7 +42,9 @@ class SimPioneer:
         self.cfg = cfg
         self.params = params or RobotParams()
         self.rng = random.Random(cfg.seed)
-        self.world = World(cfg.world)
+        # The world's faults draw from their own stream of the seed, so that switching one on
+        # leaves the sonar noise and battery of the same seed as they were.
+        self.world = World(cfg.world, rng=random.Random(f"world-faults:{cfg.seed}"))
         self.log: deque[tuple[float, DecodedCommand]] = deque(maxlen=LOG_LENGTH)
         self.now_secs = 0.0
         self._power_up()
@@ -185,7 +187,12 @@ class SimPioneer:
         self.arm.step(dt, self.now_secs)
         self.paddles.step(dt)
         opening = gripper_open_fraction(self.arm.ticks[5], self.cfg.arm_joints[5])
-        self.world.step(self.gripper_tip_m(), gripper_closed=opening < GRIP_CLOSED_FRACTION)
+        self.world.step(
+            self.gripper_tip_m(),
+            gripper_closed=opening < GRIP_CLOSED_FRACTION,
+            base_pose=self.base.pose_m(),
+            now_secs=self.now_secs + dt,
+        )
         draw = 0.002 if self.base.moving else 0.0002
         self.battery_v = max(self.battery_v - draw * dt / 60, 10.0)
 

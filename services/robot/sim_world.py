@@ -5,16 +5,21 @@ It answers what a planner needs to be exercised: what the robot's camera sees of
 moves (a cylinder follows the gripper; a door handle swings the door about its hinge and slips
 out when pulled off the door's arc). It also traces the sonar beams. Pure Python, explicit
 inputs; frame: world (x forward of the robot's start pose, y left, z up), metres and radians.
-Simplifications: no occlusion between objects, sonar beams are single rays.
+Simplifications: no occlusion between objects, sonar beams are single rays. Deliberate faults
+(``faults.FaultConfig``: a first grasp that slips, a fridge that moves, a hidden object, a locked
+door) are carried out by ``sim_faults.WorldFaults``.
 """
 
 from __future__ import annotations
 
+import copy
 import math
-from dataclasses import dataclass
+import random
+from dataclasses import dataclass, replace
 
-from services.robot.config import WorldConfig
+from services.robot.sim_faults import WorldFaults, moved_fridge
 from services.robot.units import wrap_angle_rad
+from services.robot.world_config import WorldConfig
 
 # Pioneer Arm link lengths (spec §6.1) and the arm base mount in the robot frame.
 A1_M, A2_M, D4_M, D6_M = 0.06875, 0.16, 0.13775, 0.11321
@@ -121,16 +126,31 @@ def _ray_circle(ray: Ray, c: tuple[float, float], r: float) -> float | None:
 
 
 class World:
-    """Object positions, the door angle, and what is in the gripper."""
+    """Object positions, the door angle, what is in the gripper, and the injected faults."""
 
-    def __init__(self, cfg: WorldConfig) -> None:
-        """Door shut, cylinder standing at its configured place, nothing held."""
+    def __init__(self, cfg: WorldConfig, *, rng: random.Random | None = None) -> None:
+        """Door shut, cylinder standing at its configured place, nothing held.
+
+        ``rng`` draws the faults' random values (the simulator passes its own); default seed 0.
+        ``cfg`` is the world's geometry now: ``move_handle_after_approach`` replaces it with the
+        moved fridge, so everything that reads it (camera, sonar, grasp) sees the same world.
+        """
         self.cfg = cfg
         self.door_angle_rad = 0.0
         cx, cy = cfg.cylinder_xy_m
         self.cylinder_xyz_m: Vec3 = (cx, cy, cfg.cylinder_height_m / 2)
         self.held: str | None = None
         self._was_closed = False
+        # Simulation time of the latest step (the faults' clock).
+        self.now_secs = 0.0
+        self.faults = WorldFaults(cfg.faults, rng or random.Random(0))
+
+    def __copy__(self) -> World:
+        # A snapshot for the camera: its faults must not change as the original steps on.
+        new = object.__new__(World)
+        new.__dict__.update(self.__dict__)
+        new.faults = copy.copy(self.faults)
+        return new
 
     def handle_xyz_m(self) -> Vec3:
         """Door handle position in the world."""
@@ -143,10 +163,27 @@ class World:
         """Grasp points of all objects, world frame."""
         return {"fridge_handle": self.handle_xyz_m(), "cylinder": self.cylinder_xyz_m}
 
-    def step(self, tip_m: Vec3, *, gripper_closed: bool) -> None:
-        """Grab on closing near an object, carry while closed, release on opening."""
+    def step(
+        self,
+        tip_m: Vec3,
+        *,
+        gripper_closed: bool,
+        base_pose: Pose2 | None = None,
+        now_secs: float | None = None,
+    ) -> None:
+        """Grab on closing near an object, carry while closed, release on opening.
+
+        ``base_pose`` (the base's true pose) and ``now_secs`` (simulation time) drive the faults
+        that depend on where the robot is and when; without them those faults wait.
+        """
+        if now_secs is not None:
+            self.now_secs = now_secs
+        if base_pose is not None:
+            self._watch_faults(base_pose)
         if gripper_closed and not self._was_closed and self.held is None:
-            self.held = self._nearest_within(tip_m, self.cfg.grasp_radius_m)
+            grabbed = self._nearest_within(tip_m, self.cfg.grasp_radius_m)
+            if grabbed is not None and self.faults.grasp_holds(grabbed, self.now_secs):
+                self.held = grabbed
         elif not gripper_closed and self.held is not None:
             if self.held == "cylinder":
                 x, y, _ = self.cylinder_xyz_m
@@ -158,6 +195,19 @@ class World:
         elif self.held == "fridge_handle":
             self._pull_door(tip_m)
 
+    def _watch_faults(self, base_pose: Pose2) -> None:
+        handle = self.handle_xyz_m()
+        base_to_handle_m = math.hypot(handle[0] - base_pose[0], handle[1] - base_pose[1])
+        if self.faults.fridge_moves(base_to_handle_m, self.now_secs):
+            f = self.faults
+            self.cfg = moved_fridge(
+                self.cfg, offset_m=f.move_offset_m, rotation_rad=f.move_rotation_rad
+            )
+        if self.cfg.faults.hide_object:
+            name = self.cfg.faults.hide_object_name
+            in_view = self._view(name, self.objects()[name], base_pose).visible
+            self.faults.watch_hidden(in_view, self.now_secs)
+
     def _nearest_within(self, tip: Vec3, radius_m: float) -> str | None:
         best = min(self.objects().items(), key=lambda kv: math.dist(kv[1], tip))
         return best[0] if math.dist(best[1], tip) <= radius_m else None
@@ -165,24 +215,40 @@ class World:
     def _pull_door(self, tip: Vec3) -> None:
         hx, hy = self.cfg.hinge_xy_m
         a = wrap_angle_rad(math.atan2(tip[1] - hy, tip[0] - hx) - self.cfg.door_closed_dir_rad)
-        self.door_angle_rad = min(max(a, 0.0), self.cfg.door_max_open_rad)
+        if not self.faults.door_held_shut(a, self.now_secs):
+            self.door_angle_rad = min(max(a, 0.0), self.cfg.door_max_open_rad)
         if math.dist(self.handle_xyz_m(), tip) > self.cfg.slip_distance_m:
             self.held = None
+            self.faults.handle_slipped(self.now_secs)
 
     def camera_view(self, pose: Pose2) -> tuple[ObjectView, ...]:
-        """What the nose camera sees of each object from a base pose (x_m, y_m, theta_rad)."""
-        cam = self.cfg.camera_xyz_m
+        """What the nose camera sees of each object from a base pose (x_m, y_m, theta_rad).
+
+        An object hidden by the ``hide_object`` fault is reported not visible.
+        """
         views = []
         for name, p in self.objects().items():
-            rx, ry, rz = world_to_robot(pose, p)
-            dx, dy, dz = rx - cam[0], ry - cam[1], rz - cam[2]
-            dist = math.hypot(dx, dy)
-            bearing = math.atan2(dy, dx)
-            visible = dx > 0 and abs(bearing) <= self.cfg.camera_fov_rad / 2
-            visible = visible and dist <= self.cfg.camera_range_m
-            elevation = math.atan2(dz, dist)
-            views.append(ObjectView(name, bearing, elevation, dist, visible, self.held == name))
+            view = self._view(name, p, pose)
+            if view.visible and self.hidden(name):
+                view = replace(view, visible=False)
+            views.append(view)
         return tuple(views)
+
+    def hidden(self, name: str) -> bool:
+        """Whether a fault hides ``name`` from the camera now."""
+        return self.faults.hidden(name, self.now_secs)
+
+    def _view(self, name: str, p: Vec3, pose: Pose2) -> ObjectView:
+        """The camera's geometric view of one object, faults aside."""
+        cam = self.cfg.camera_xyz_m
+        rx, ry, rz = world_to_robot(pose, p)
+        dx, dy, dz = rx - cam[0], ry - cam[1], rz - cam[2]
+        dist = math.hypot(dx, dy)
+        bearing = math.atan2(dy, dx)
+        visible = dx > 0 and abs(bearing) <= self.cfg.camera_fov_rad / 2
+        visible = visible and dist <= self.cfg.camera_range_m
+        elevation = math.atan2(dz, dist)
+        return ObjectView(name, bearing, elevation, dist, visible, self.held == name)
 
     def _segments(self) -> list[tuple[tuple[float, float], tuple[float, float]]]:
         h = self.cfg.room_half_size_m
