@@ -10,7 +10,7 @@ from typing import Annotated, Literal
 
 import msgspec
 
-from shared.messages.common import Finite, Label, Message, Request, Stamped
+from shared.messages.common import Finite, Label, Message, Request, Stamped, UnixTime
 
 #: ``object.property`` in lower-case identifiers, e.g. ``fridge_handle.door``, ``agent.gripper``.
 StateName = Annotated[
@@ -77,9 +77,9 @@ class PlanReply(Message):
 class Watched(Request):
     """A stretch of what the planner watched (its ``demonstrator`` snapshots), Unix seconds."""
 
-    since_t: Finite
+    since_t: UnixTime
     #: The end of the stretch; null: up to the latest snapshot.
-    until_t: Finite | None = None
+    until_t: UnixTime | None = None
 
 
 class ActionLearnRequest(Request):

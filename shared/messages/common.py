@@ -8,6 +8,8 @@ import msgspec
 
 #: Any finite number a client may send. NaN is not JSON, and the bound rejects ``1e999`` (inf).
 Finite = Annotated[float, msgspec.Meta(ge=-1e9, le=1e9)]
+#: A time a client may send, Unix seconds: Finite's bound is below today's clock (1.7e9 s).
+UnixTime = Annotated[float, msgspec.Meta(ge=0.0, le=1e11)]
 
 #: A label a client may give (movement names, action names): short, printable, one key chunk.
 Label = Annotated[str, msgspec.Meta(min_length=1, max_length=64, pattern=r"^[^/*$#?\s]+$")]
