@@ -13,7 +13,7 @@ from services.vision.config import VisionConfig
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``imitate vision ...`` to the ``imitate`` parser."""
     vision = sub.add_parser(
-        "vision", help="the body percept without Zenoh: track, calibrate, render"
+        "vision", help="the body percept without Zenoh: track, calibrate, render, render-door"
     )
     cmds = vision.add_subparsers(title="vision commands", metavar="COMMAND", required=True)
     track = cmds.add_parser(
@@ -38,6 +38,13 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     render.add_argument("--num-frames", type=int, default=90, help="frames (default 90)")
     render.add_argument("--seed", type=int, default=0, help="scene seed (default 0)")
     render.set_defaults(func=_render)
+    door = cmds.add_parser(
+        "render-door",
+        help="render the door demonstration (walk to a fridge, open its door) and its truth",
+    )
+    door.add_argument("out", type=Path, help="video file (.mp4 with mp4v, .avi with MJPG)")
+    door.add_argument("--seed", type=int, default=0, help="scene seed (default 0)")
+    door.set_defaults(func=_render_door)
 
 
 def _config(ranges: Path | None) -> VisionConfig:
@@ -93,4 +100,17 @@ def _render(args: argparse.Namespace) -> int:
     cfg = RenderConfig(num_frames=args.num_frames, seed=args.seed, path=path)
     render_video(args.out, cfg, fourcc=fourcc)
     print(f"wrote {args.out} and {args.out}.truth.json")
+    return 0
+
+
+def _render_door(args: argparse.Namespace) -> int:
+    from services.vision.door import DoorConfig  # noqa: PLC0415 - keeps `imitate --help` fast
+    from services.vision.media import render_door_video  # noqa: PLC0415
+
+    fourcc = "MJPG" if args.out.suffix == ".avi" else "mp4v"
+    truth = render_door_video(args.out, DoorConfig(seed=args.seed), fourcc=fourcc)
+    fps = truth.truth.fps
+    phases = ", ".join(f"{name} {first / fps:.2f}s" for name, (first, _) in truth.spans.items())
+    print(f"wrote {args.out} ({len(truth.phases)} frames) and {args.out}.truth.json")
+    print(f"phases from: {phases}; door opened to {max(truth.door_angle_rad):.2f} rad")
     return 0

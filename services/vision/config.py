@@ -361,10 +361,15 @@ class VisionServiceConfig:
     # index ("0"), a video file, a folder of images, a stream URL, or "zenoh:KEY" (frames a
     # robot publishes on KEY; "zenoh:" alone is robot/camera).
     source: str = "demo"
+    # What the demo source shows: "letter" (a demonstrator writing demo_letter) or "door" (a
+    # demonstrator opening a fridge door, services.vision.door; its length is its own script's).
+    demo_scene: Literal["letter", "door"] = "letter"
+    # Seed of the demo's rendering (clutter, noise; the door script's variations).
+    demo_seed: int = 0
     # The letter the demo source writes (services.vision.letters.LETTERS) and its writer.
     demo_letter: str = "a"
     demo_writer: int = 1
-    # Frames of one demo demonstration (the letter is spread over them).
+    # Frames of one letter demonstration (the letter is spread over them).
     demo_frames: int = 90
     # Start a finished video, folder or demo again from the first frame.
     loop: bool = True
@@ -386,5 +391,7 @@ class VisionServiceConfig:
     def __post_init__(self) -> None:
         if self.start_after_secs < 0:
             raise ValueError("start_after_secs must be >= 0")
+        if self.demo_scene not in ("letter", "door"):
+            raise ValueError(f"demo_scene must be 'letter' or 'door', got {self.demo_scene!r}")
         if not self.max_fps > 0 or self.demo_frames < 10 or self.rerun_image_every < 1:
             raise ValueError("need max_fps > 0, demo_frames >= 10 and rerun_image_every >= 1")

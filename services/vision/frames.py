@@ -9,6 +9,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from services.vision.config import SourceConfig, VisionServiceConfig
+from services.vision.door import DoorConfig, render_door_lazily
 from services.vision.letters import write_letter
 from services.vision.render import RenderConfig, render_lazily
 from services.vision.sources import RatePacer, open_source
@@ -19,10 +20,16 @@ def demo_frames(cfg: VisionServiceConfig) -> Iterator[np.ndarray]:
 
     Frames come as they are rendered (rendering them all first takes seconds, during which a
     stop would go unnoticed); ``cfg.demo_letter`` by ``cfg.demo_writer``, ``cfg.demo_frames``
-    frames.
+    frames. With ``cfg.demo_scene = "door"`` the demonstrator opens a fridge door instead
+    (``services.vision.door``, as long as its script).
     """
+    if cfg.demo_scene == "door":
+        doors, _ = render_door_lazily(DoorConfig(seed=cfg.demo_seed))
+        return doors
     path = write_letter(cfg.demo_letter, writer=cfg.demo_writer)
-    render_cfg = RenderConfig(num_frames=cfg.demo_frames, path=tuple(map(tuple, path)))
+    render_cfg = RenderConfig(
+        num_frames=cfg.demo_frames, seed=cfg.demo_seed, path=tuple(map(tuple, path))
+    )
     images, _ = render_lazily(render_cfg)
     return images
 

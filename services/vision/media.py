@@ -8,6 +8,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from services.vision.door import DoorConfig, DoorTruth, render_door
 from services.vision.render import RenderConfig, render
 from services.vision.truth import GroundTruth
 
@@ -47,6 +48,14 @@ def write_frames(folder: str | Path, frames: list[np.ndarray]) -> list[Path]:
 def render_video(path: str | Path, cfg: RenderConfig, *, fourcc: str = "mp4v") -> GroundTruth:
     """Render ``cfg`` to a video at ``path`` and its truth to ``<path>.truth.json``."""
     frames, truth = render(cfg)
+    out = write_video(path, frames, fps=cfg.fps, fourcc=fourcc)
+    out.with_suffix(out.suffix + ".truth.json").write_text(json.dumps(truth.to_json()))
+    return truth
+
+
+def render_door_video(path: str | Path, cfg: DoorConfig, *, fourcc: str = "mp4v") -> DoorTruth:
+    """Render the door demonstration to a video at ``path``, its truth to ``<path>.truth.json``."""
+    frames, truth = render_door(cfg)
     out = write_video(path, frames, fps=cfg.fps, fourcc=fourcc)
     out.with_suffix(out.suffix + ".truth.json").write_text(json.dumps(truth.to_json()))
     return truth

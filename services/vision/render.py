@@ -144,7 +144,7 @@ def _wrist_path(cfg: RenderConfig, shoulder: np.ndarray, side: int) -> np.ndarra
     )
 
 
-def _shake(cfg: RenderConfig, rng: np.random.Generator) -> np.ndarray:
+def camera_shake(cfg: RenderConfig, rng: np.random.Generator) -> np.ndarray:
     """Return (num_frames, 2) smooth random camera offsets, pixels."""
     t = np.arange(cfg.num_frames) / cfg.fps
     freq = rng.uniform(1.0, 4.0, (2, 3))
@@ -185,7 +185,7 @@ def render_lazily(cfg: RenderConfig) -> tuple[Iterator[np.ndarray], GroundTruth]
     neck = np.array([(0.5 - side * 0.1) * cfg.width_px, 0.31 * cfg.height_px])
     shoulder = neck + np.array([side * 62.0, 0.06 * cfg.height_px])
     wrist = _wrist_path(cfg, shoulder, side)
-    shake = _shake(cfg, rng)
+    shake = camera_shake(cfg, rng)
     for name, (centre, _, _) in objects.items():
         truth.objects_px[name][:] = np.asarray(centre) + shake
     w = cfg.width_px
@@ -204,7 +204,7 @@ def render_lazily(cfg: RenderConfig) -> tuple[Iterator[np.ndarray], GroundTruth]
             for name, centre in joints.items():
                 truth.markers_px[name][i] = np.asarray(centre) + shake[i]
                 truth.visible[name][i] = scene.visible_fraction(centre, cfg.marker_radius_px, boxes)
-            yield _camera(img, cfg, rng, gain=gain, offset=shake[i])
+            yield camera_effects(img, cfg, rng, gain=gain, offset=shake[i])
 
     return frames(), truth
 
@@ -275,7 +275,7 @@ def _occluders(
     return boxes
 
 
-def _camera(
+def camera_effects(
     img: np.ndarray,
     cfg: RenderConfig,
     rng: np.random.Generator,
