@@ -20,6 +20,7 @@ from services.robot.config import RobotServiceConfig
 from services.robot.factory import open_robot
 from services.robot.handlers import RobotHandlers
 from services.robot.robot import Robot, RobotObservation
+from services.robot.truth import SimTruth
 from shared import keys
 from shared.messages import (
     ArmCommand,
@@ -75,8 +76,13 @@ def run(
     stop: threading.Event,
     duration_secs: float | None = None,
     ready: threading.Event | None = None,
+    truth: SimTruth | None = None,
 ) -> None:
-    """Serve the robot until ``stop`` (or ``duration_secs``); the robot is closed at the end."""
+    """Serve the robot until ``stop`` (or ``duration_secs``); the robot is closed at the end.
+
+    ``truth`` (tests and demos in this process only) is attached to the robot once it is open
+    and keeps the simulated world's last view after the end; nothing of it goes on Zenoh.
+    """
     handlers = RobotHandlers()
 
     def build(session: zenoh.Session, runtime: ServiceRuntime) -> Callable[[], None]:
@@ -88,7 +94,12 @@ def run(
         camera = Publisher(session, keys.ROBOT_CAMERA)
         halt = threading.Event()
         threads = [
-            threading.Thread(target=_connect, args=(cfg, handlers, halt), daemon=True),
+            threading.Thread(
+                target=_connect,
+                args=(cfg, handlers, halt),
+                kwargs={"truth": truth},
+                daemon=True,
+            ),
             threading.Thread(
                 target=_publish_state,
                 args=(cfg, handlers, publisher),
@@ -111,6 +122,8 @@ def run(
                 thread.join(timeout=3.0)
             robot = handlers.robot
             handlers.attach(None)
+            if truth is not None:
+                truth.detach()
             if robot is not None:
                 robot.close()
             publisher.undeclare()
@@ -121,7 +134,13 @@ def run(
     serve("robot", zenoh_cfg, build, stop=stop, duration_secs=duration_secs, ready=ready)
 
 
-def _connect(cfg: RobotServiceConfig, handlers: RobotHandlers, halt: threading.Event) -> None:
+def _connect(
+    cfg: RobotServiceConfig,
+    handlers: RobotHandlers,
+    halt: threading.Event,
+    *,
+    truth: SimTruth | None,
+) -> None:
     delay = cfg.robot.reconnect_backoff_secs
     while not halt.is_set():
         try:
@@ -136,6 +155,8 @@ def _connect(cfg: RobotServiceConfig, handlers: RobotHandlers, halt: threading.E
             robot.close()
             return
         handlers.attach(robot)
+        if truth is not None:
+            truth.attach(robot)
         log.info("robot connected on %s", cfg.robot.port_url)
         return
 
