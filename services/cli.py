@@ -59,6 +59,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_bench(sub)
     if {"robot", "vision"} <= set(available_services()):
         _add_camera_check(sub)
+    if {"planner", "vision"} <= set(available_services()):
+        _add_door_check(sub)
     for name in ("robot", "library", "vision", "planner"):
         if has_module(name, "commands"):
             importlib.import_module(f"services.{name}.commands").add_commands(sub)
@@ -314,6 +316,35 @@ def _run_camera_check(_args: argparse.Namespace) -> int:
 
     print(json.dumps(summary(run_sweep()), indent=2))
     return 0
+
+
+def _add_door_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    check = sub.add_parser(
+        "door-check",
+        help="vision's door demonstration learnt by the planner over Zenoh, live and replayed",
+        description="For each seed: an embedded router, the planner and vision in this process; "
+        "vision plays the door demonstration once, the planner learns it (actions/learn over "
+        "what it watched); with --replay the percepts are recorded and played back into a "
+        "fresh planner, which learns them again. Prints the learnt steps per seed as JSON.",
+    )
+    check.add_argument("--seeds", default="0", help="comma-separated scene seeds (default 0)")
+    check.add_argument("--replay", action="store_true", help="also learn from a recording")
+    check.set_defaults(func=_run_door_check)
+
+
+def _run_door_check(args: argparse.Namespace) -> int:
+    import tempfile  # noqa: PLC0415
+
+    from services.door_check import run_door, summary  # noqa: PLC0415 - numpy, OpenCV
+
+    runs = []
+    with tempfile.TemporaryDirectory(prefix="door-check-") as tmp:
+        for seed in (int(s) for s in args.seeds.split(",")):
+            path = Path(tmp) / f"door-{seed}.jsonl" if args.replay else None
+            runs.append(run_door(seed, replay_to=path))
+    result = summary(runs)
+    print(json.dumps(result, indent=2))
+    return 0 if result["learnt_paper_steps"].startswith(f"{len(runs)} of") else 1
 
 
 if __name__ == "__main__":
