@@ -10,52 +10,12 @@ the body schema for joints; Carry pulls a door along its arc about the hinge, wh
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable
 
 from services.planner.actions import Action
-from services.planner.body import Body, Seen, Vec3
-from services.planner.config import ExecutionConfig
-from services.planner.values import Fact
-
-Facts = Callable[[Seen], frozenset[Fact]]
-
-
-@dataclass
-class Motor:
-    """What a behaviour works with: the body, the settings, and when it last commanded."""
-
-    body: Body
-    cfg: ExecutionConfig
-    facts: Facts
-    params: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
-    #: Time of the last command: percepts older than it do not confirm anything.
-    mark: float = 0.0
-
-    def commanded(self) -> None:
-        """Note that a command was just sent."""
-        self.mark = self.body.now()
-
-    def until(
-        self,
-        post: frozenset[Fact],
-        watchdog_secs: float,
-        tick: Callable[[Seen], bool] | None = None,
-    ) -> bool:
-        """Watch snapshots until ``post`` holds (True) or the watchdog passes (False).
-
-        ``tick`` steers on each snapshot; it returns False to give up early.
-        """
-        deadline = self.body.now() + watchdog_secs
-        while self.body.now() < deadline:
-            seen = self.body.snapshot(newer_than=self.mark, timeout_secs=0.5)
-            if seen is None:
-                continue
-            if post <= self.facts(seen):
-                return True
-            if tick is not None and not tick(seen):
-                return False
-        return False
+from services.planner.body import Seen
+from services.planner.carry import carry, follow
+from services.planner.motor import Motor, object_at
 
 
 def _search(m: Motor, action: Action) -> bool:
@@ -92,23 +52,29 @@ def _approach(m: Motor, action: Action) -> bool:
     return ok
 
 
-def _object_at(m: Motor, name: str) -> Vec3 | None:
-    obj = m.body.seen(name, newer_than=m.body.now() - m.cfg.stale_secs)
-    return None if obj is None or not obj.visible else obj.position_m
-
-
 def _reach(m: Motor, action: Action) -> bool:
-    target = _object_at(m, action.object)
+    """Aim at the seen object, then correct the aim by where it is seen against the hand.
+
+    Seen from close by, the object's place is better known than from where the reach began,
+    and the hand's is known exactly (FK): each correction moves the aim by their difference.
+    """
+    target = object_at(m, action.object)
     if target is None:
         return False
-    joints, reached = m.body.ik(target)
-    if not reached:
-        return False
-    sent = m.body.arm(joints)
-    m.body.wait_arm(
-        sent, tolerance_rad=m.cfg.arm_tolerance_rad, timeout_secs=action.schema.watchdog_secs
-    )
-    m.commanded()
+    for _ in range(1 + m.cfg.reach_corrections):
+        joints, reached = m.body.ik(target)
+        if not reached:
+            return False
+        sent = m.body.arm(joints)
+        m.body.wait_arm(sent, tolerance_rad=m.cfg.arm_tolerance_rad, timeout_secs=5.0)
+        m.commanded()
+        seen, hand = object_at(m, action.object, fresh=True), m.body.hand()
+        if seen is None or hand is None:
+            break
+        miss = (seen[0] - hand[0], seen[1] - hand[1], seen[2] - hand[2])
+        if math.hypot(*miss) <= m.cfg.reach_within_m:
+            break
+        target = (target[0] + miss[0], target[1] + miss[1], target[2] + miss[2])
     return m.until(action.adds, action.schema.watchdog_secs)
 
 
@@ -126,79 +92,12 @@ def _open(m: Motor, action: Action) -> bool:
     return _gripper(m, action, close=False)
 
 
-def door_arc_m(
-    handle_m: Vec3,
-    *,
-    width_m: float,
-    opened_rad: float,
-    to_rad: float,
-    hinge_side: str,
-    points: int,
-) -> list[Vec3]:
-    """Waypoints of a handle pulled open about its hinge, arm base frame.
-
-    The hinge is ``width_m`` from the handle in the door's plane, to ``hinge_side`` of it as
-    seen from the robot (door plane taken as across the robot's heading); the door opens
-    towards the robot. ``opened_rad`` is how far it is open now, ``to_rad`` where to take it.
-
-    Returns:
-        (points, 3) positions, metres.
-    """
-    side = -1.0 if hinge_side == "right" else 1.0
-
-    # Hinge to handle at angle a: side * (-sin a, cos a) * -1, i.e. across, then towards us.
-    def at(a: float) -> tuple[float, float]:
-        return (-width_m * math.sin(a), -side * width_m * math.cos(a))
-
-    hx = handle_m[0] - at(opened_rad)[0]
-    hy = handle_m[1] - at(opened_rad)[1]
-    out = []
-    for k in range(1, points + 1):
-        a = opened_rad + (to_rad - opened_rad) * k / points
-        dx, dy = at(a)
-        out.append((hx + dx, hy + dy, handle_m[2]))
-    return out
-
-
-def _carry(m: Motor, action: Action) -> bool:
-    handle = _object_at(m, action.object)
-    seen = m.body.snapshot(newer_than=m.body.now() - m.cfg.stale_secs, timeout_secs=0.5)
-    if handle is None or seen is None:
-        return False
-    opened = float(seen.state.get(f"{action.object}.door_angle_rad", 0.0))
-    width = m.params.get(action.object, {}).get("door_width_m", 0.3)
-    arc = door_arc_m(
-        handle,
-        width_m=width,
-        opened_rad=opened,
-        to_rad=max(opened, m.cfg.carry_angle_rad),
-        hinge_side=m.cfg.hinge_side,
-        points=m.cfg.carry_points,
-    )
-    return _follow(m, action, arc)
-
-
-def _follow(m: Motor, action: Action, path: list[Vec3]) -> bool:
-    joints, reached = m.body.path(path)
-    if not all(reached):
-        return False
-    held = frozenset(f for f in action.pre if f.startswith(f"{action.object}.held"))
-    for waypoint in joints:
-        sent = m.body.arm(waypoint)
-        m.body.wait_arm(sent, tolerance_rad=m.cfg.arm_tolerance_rad, timeout_secs=5.0)
-        m.commanded()
-        seen = m.body.snapshot(newer_than=m.mark, timeout_secs=1.0)
-        if seen is not None and held and not held <= m.facts(seen):
-            return False  # it slipped out of the hand: no use pulling on
-    return m.until(action.adds, action.schema.watchdog_secs)
-
-
 def _push(m: Motor, action: Action) -> bool:
-    target = _object_at(m, action.object)
+    target = object_at(m, action.object)
     if target is None:
         return False
     path = [(target[0] + 0.02 * k, target[1], target[2]) for k in range(1, 6)]
-    if not _follow(m, action, path):
+    if not follow(m, action, path):
         return False
     return _home(m, action)
 
@@ -223,7 +122,7 @@ BEHAVIOURS: dict[str, Callable[[Motor, Action], bool]] = {
     "Approach": _approach,
     "Reach": _reach,
     "Grab": _grab,
-    "Carry": _carry,
+    "Carry": carry,
     "Leave": _leave,
     "Release": _leave,
     "Push": _push,

@@ -62,6 +62,15 @@ class Body(Protocol):
     def stop(self) -> None:
         """Stop base and arm at once."""
 
+    def hand(self) -> Vec3 | None:
+        """Where the tool is now (forward kinematics of the arm's joints), arm base frame."""
+
+    def to_world(self, point_m: Vec3) -> Vec3 | None:
+        """An arm-base point in the odometry frame of the base's pose now (None: no pose)."""
+
+    def to_arm(self, point_m: Vec3) -> Vec3 | None:
+        """An odometry-frame point in the arm base frame of the base's pose now."""
+
     def ik(self, target_m: Vec3) -> tuple[list[float], bool]:
         """Joints that put the tool at ``target_m`` (arm base frame), and whether it reached."""
 

@@ -28,15 +28,26 @@ class ExecutionConfig:
     # Approach drives only while the object is within this of straight ahead, radians.
     drive_within_rad: float = 0.35
     # How far Carry pulls a door, radians (at least the door-open threshold of the rules).
-    carry_angle_rad: float = 1.2
+    carry_angle_rad: float = 1.35
     # Waypoints of a carried path.
     carry_points: int = 12
+    # Reach corrects its aim this many times by the seen object against the hand (FK).
+    reach_corrections: int = 3
+    # ... until the hand is within this of the object, metres.
+    reach_within_m: float = 0.01
+    # While carrying, the base backs away when the hand's next point comes nearer the arm's base
+    # than the first distance, until it is the second away, metres (the arm cannot fold more).
+    carry_near_m: float = 0.36
+    carry_far_m: float = 0.42
+    # How fast the base backs away while carrying, metres per second.
+    carry_back_mps: float = 0.06
     # Which side of the handle the door's hinge is, seen from the robot: "right" or "left".
     hinge_side: str = "right"
     # The arm is where it was sent when every joint is within this, radians.
     arm_tolerance_rad: float = 0.05
     # The arm's home pose (Leave, Release, Withdraw), radians.
-    home_joints_rad: tuple[float, float, float, float, float] = (0.0, 0.6, -1.2, 0.0, 0.6)
+    # (Folded up and back: the tool 0.26 m ahead of the arm's base and 0.25 m above it.)
+    home_joints_rad: tuple[float, float, float, float, float] = (0.0, 1.4, -1.55, 0.0, 1.5)
     # Base commands are sent again this often while an action drives (the robot's watchdog).
     command_period_secs: float = 0.2
     # A percept is used only when newer than the last command and at most this old, seconds.
@@ -81,6 +92,9 @@ class PlannerConfig:
     watched_size: int = 20_000
     # A percept older than this is not used for a snapshot, seconds.
     stale_secs: float = 1.0
+    # The robot counts an object reachable within this share of its arm's reach (schema/info):
+    # at the very edge of the workspace the arm has no room to move.
+    robot_reach_share: float = 0.85
     # The demonstrator's arm length (shoulder to wrist), metres: the scale of the
     # environment-demonstrator reading, whose percepts are in pixels.
     demonstrator_arm_m: float = 0.6
@@ -109,3 +123,4 @@ class PlannerConfig:
         _check(self.state_rate_hz > 0, "state_rate_hz must be > 0")
         _check(self.stale_secs > 0, "stale_secs must be > 0")
         _check(self.demonstrator_arm_m > 0, "demonstrator_arm_m must be > 0")
+        _check(0 < self.robot_reach_share <= 1, "robot_reach_share must be in (0, 1]")

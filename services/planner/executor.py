@@ -1,12 +1,13 @@
 """Execution of a complex action on the robot (the paper's steps 1 to 3), with monitoring.
 
-For each action A_i: (1) when its post-conditions hold already it is skipped; when its
-pre-conditions do not hold in the current percept, the inverse function finds actions that make
-them hold, which run first; (2) its motor side runs (``behaviours.py``) while fresh snapshots are
-watched until its post-conditions hold or its watchdog passes; on failure the same motor
-commands are tried again, then the inverse function looks for another way from the new percept
-to A_i's post-conditions; (3) the next action follows. When no action is found, the robot is
-stopped (base and arm) and the reason is reported.
+The arm starts at its home pose. For each action A_i: (1) when its post-conditions hold
+already it is skipped; when its pre-conditions do not hold in the current percept, the inverse
+function finds actions that make them hold, which run first; (2) its motor side runs
+(``behaviours.py``) while fresh snapshots are watched until its post-conditions hold or its
+watchdog passes; on failure the same motor commands are tried again, then the inverse function
+looks for another way from the new percept to A_i's post-conditions; (3) the next action
+follows. When no action is found, the robot is stopped (base and arm) and the reason is
+reported.
 """
 
 from __future__ import annotations
@@ -15,10 +16,11 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 from services.planner.actions import Action, Task
-from services.planner.behaviours import BEHAVIOURS, Motor
+from services.planner.behaviours import BEHAVIOURS
 from services.planner.body import Body, Seen
 from services.planner.config import ExecutionConfig
 from services.planner.domain import Domain
+from services.planner.motor import Motor
 from services.planner.search import SearchLimitError, plan
 from services.planner.values import Fact, fact, fact_name
 
@@ -70,9 +72,15 @@ class Execution:
         self.done = 0
 
     def run(self, steps: Sequence[Action]) -> Outcome:
-        """Carry out ``steps`` in order; stop the robot safely on a failure."""
-        self.motor.commanded()
+        """Carry out ``steps`` in order; stop the robot safely on a failure.
+
+        The arm goes to its home pose first, so that what the percepts say of the hand (at an
+        object or not) comes from an action, not from where the arm happened to be.
+        """
         try:
+            sent = self.body.arm(self.cfg.home_joints_rad)
+            self.body.wait_arm(sent, tolerance_rad=self.cfg.arm_tolerance_rad, timeout_secs=10.0)
+            self.motor.commanded()
             for index, action in enumerate(steps):
                 self._achieve(index, action, depth=0)
         except (_FailedError, RuntimeError) as exc:

@@ -185,27 +185,30 @@ class StateGenerator:
         hand_moved = _moved(past, "hand", reading.hand_m) if dt > 0 else None
         if hand_moved is not None:
             now["hand.speed_mps"] = math.hypot(*hand_moved) / dt
-        for obj in reading.objects:
-            if obj.name not in self.objects:
-                continue
-            now[f"{obj.name}.seen"] = obj.visible
-            p = obj.position_m if obj.visible else None
+        seen_now = {o.name: o for o in reading.objects if o.name in self.objects}
+        for name in self.objects:
+            obj = seen_now.get(name)
+            now[f"{name}.seen"] = obj is not None and obj.visible
+            p = obj.position_m if obj is not None and obj.visible else None
+            if p is None and self.history and self.history[-1].get(f"{name}.held") is True:
+                # Out of view in the hand: it is where the hand is (proprioception).
+                p = reading.hand_m
             if p is None:
                 continue
-            _put_xyz(now, obj.name, p)
-            first = self._first_seen.setdefault(obj.name, p)
-            now[f"{obj.name}.moved_m"] = math.dist(first, p)
+            _put_xyz(now, name, p)
+            first = self._first_seen.setdefault(name, p)
+            now[f"{name}.moved_m"] = math.dist(first, p)
             for key, value in (
-                (f"{obj.name}.range_m", _dist(p, reading.base_m)),
-                (f"{obj.name}.distance_m", _dist(p, reading.hand_m)),
+                (f"{name}.range_m", _dist(p, reading.base_m)),
+                (f"{name}.distance_m", _dist(p, reading.hand_m)),
             ):
                 if value is not None:
                     now[key] = value
-            moved = _moved(past, obj.name, p) if dt > 0 else None
+            moved = _moved(past, name, p) if dt > 0 else None
             if moved is not None:
-                now[f"{obj.name}.speed_mps"] = math.hypot(*moved) / dt
+                now[f"{name}.speed_mps"] = math.hypot(*moved) / dt
                 if hand_moved is not None:
-                    now[f"{obj.name}.apart_m"] = math.dist(moved, hand_moved)
+                    now[f"{name}.apart_m"] = math.dist(moved, hand_moved)
         return now
 
     def _past(self, window: int) -> dict[str, Value] | None:

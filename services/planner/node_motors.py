@@ -18,13 +18,15 @@ import zenoh
 
 from services.planner.body import ObjectSeen, Seen, Vec3
 from services.planner.percepts import PerceptBuffer
-from services.planner.readings import object_in_arm
+from services.planner.readings import arm_to_odometry, object_in_arm, odometry_to_arm
 from shared import keys
 from shared.codec import decode, decode_error, encode
 from shared.messages import (
     ArmCommand,
     ArmCommanded,
     BaseCommand,
+    FkReply,
+    FkRequest,
     GripperCommand,
     IkReply,
     IkRequest,
@@ -120,6 +122,28 @@ class ZenohBody:
     def stop(self) -> None:
         """``robot/cmd/stop``: base and arm."""
         self._ask(keys.ROBOT_CMD_STOP, StopCommand())
+
+    def hand(self) -> Vec3 | None:
+        """``schema/fk`` of the joints ``robot/state`` reports."""
+        joints = self._joints()
+        if joints is None:
+            return None
+        pose = decode(self._ask(keys.SCHEMA_FK, FkRequest(joints=joints)), FkReply).pose
+        return (pose[0], pose[1], pose[2])
+
+    def to_world(self, point_m: Vec3) -> Vec3 | None:
+        """By the base pose of the latest ``robot/state``."""
+        robot = self.percepts.peek().robot
+        if robot is None:
+            return None
+        return arm_to_odometry(point_m, robot, self.geometry()["arm_in_robot_m"])
+
+    def to_arm(self, point_m: Vec3) -> Vec3 | None:
+        """By the base pose of the latest ``robot/state``."""
+        robot = self.percepts.peek().robot
+        if robot is None:
+            return None
+        return odometry_to_arm(point_m, robot, self.geometry()["arm_in_robot_m"])
 
     def ik(self, target_m: Vec3) -> tuple[list[float], bool]:
         """``schema/ik`` on a position."""

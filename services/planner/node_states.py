@@ -113,11 +113,13 @@ class SnapshotLoop:
         return snapshot
 
     def _reach(self) -> float:
+        """The reach the robot reading counts with: a share of the arm's (``schema/info``)."""
+        share = self.cfg.robot_reach_share
         if self.reach_m is None:
             info = self._ask(keys.SCHEMA_INFO, Empty(), InfoReply)
             if info is None:
-                return 0.48  # the Pioneer Arm's, until the body schema answers
-            self.reach_m = info.reach_m
+                return 0.48 * share  # the Pioneer Arm's, until the body schema answers
+            self.reach_m = info.reach_m * share
             mount = info.mount.translation_m
             self.geometry["arm_in_robot_m"] = (mount[0], mount[1], mount[2])
         return self.reach_m

@@ -117,6 +117,14 @@ def object_in_arm(o: ObjectPercept, camera_in_arm_m: Vec3, arm_in_robot_m: Vec3)
     return None
 
 
+def odometry_to_arm(p_world: Vec3, state: RobotState, arm_in_robot_m: Vec3) -> Vec3:
+    """An odometry-frame point in the arm base frame of ``state``'s base pose."""
+    dx, dy = p_world[0] - state.x_m, p_world[1] - state.y_m
+    c, s = math.cos(state.theta_rad), math.sin(state.theta_rad)
+    x, y = c * dx + s * dy, -s * dx + c * dy
+    return (x - arm_in_robot_m[0], y - arm_in_robot_m[1], p_world[2] - arm_in_robot_m[2])
+
+
 def robot_reading(
     objects: Objects,
     state: RobotState,

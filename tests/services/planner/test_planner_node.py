@@ -114,7 +114,7 @@ def test_execute_rehearses_in_the_model_and_reports_status(planner_service, clie
         # No robot on this router: the execution fails safely, saying why.
         failed = ask(client, keys.ACTIONS_EXECUTE, {"name": "open_fridge"}, timeout_secs=20)
         assert not failed["success"] and not failed["rehearsed"]
-        assert "no fresh environment-robot snapshot" in failed["reason"]
+        assert "robot/cmd/arm: no reply" in failed["reason"]
         assert "stopping the robot failed" in failed["reason"]
     finally:
         sub.undeclare()
