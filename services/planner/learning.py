@@ -232,8 +232,7 @@ def learn(
         seen = ", ".join(f for _, f in exogenous) or "nothing changed"
         raise LearnError(f"demonstration: no change an action makes ({seen})")
     # The goal is what the steps make: the world's own changes are no part of it.
-    final = found_state(init, steps)
-    minimal = minimise(init, steps, final, ctx=ctx)
+    minimal, final = _minimal(ctx, init, steps, made=frozenset(f for f in belief if f in made))
     goal = {n: _typed(ctx, n, v) for n, v in _values(final).items()}
     return Learnt(
         tuple(minimal),
@@ -245,6 +244,24 @@ def learn(
         len(steps),
         tuple(exogenous),
     )
+
+
+def _minimal(
+    ctx: _Context, init: frozenset[Fact], steps: list[Action], *, made: frozenset[Fact]
+) -> tuple[list[Action], frozenset[Fact]]:
+    """The minimal steps and the state they end in.
+
+    When the world's own changes were needed on the way (the handle hidden and seen again:
+    a second Search), the steps do not chain without them; the complex action is then a
+    shortest plan to the values actions made in the end.
+    """
+    states = run_plan(init, steps)
+    if states is not None:
+        return minimise(init, steps, states[-1], ctx=ctx), states[-1]
+    best = ctx.plan(Task(init, made, ctx.domain.ground(ctx.objects)))
+    if best is None:
+        raise LearnError("demonstration: its end state cannot be reached without the world's help")
+    return best, found_state(init, best)
 
 
 def minimise(

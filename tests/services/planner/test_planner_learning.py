@@ -161,3 +161,11 @@ def test_a_change_whose_shortest_plan_undoes_a_kept_value_takes_the_longer_plan(
     pushed = {f"{c}.location": "pushed", f"{c}.at_hand": True, "agent.arm": "out"}
     learnt = learn(DOMAIN, [near, pushed])
     assert [a.name for a in learnt.steps] == ["Push", "Reach"]
+
+
+def test_a_value_the_world_takes_away_and_an_action_gives_back_is_learnt():
+    demo = door_demonstration()
+    hidden = {**demo[1], f"{H}.visible": False}  # the handle hidden again for a while
+    learnt = learn(DOMAIN, demo[:2] + [hidden] + demo[1:])
+    assert learnt.observed_steps == len(PAPER_DOOR) + 1  # Search twice
+    assert [a.name for a in learnt.steps] == PAPER_DOOR
