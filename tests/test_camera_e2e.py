@@ -161,3 +161,38 @@ def _good_frame(*, t: float) -> bytes:
     world = World(WorldConfig())
     message = decode(frame_payload(world, (0.0, 0.0, 0.0), size_px=(640, 480), seq=0), CameraFrame)
     return encode(msgspec.structs.replace(message, t=t))
+
+
+def test_vision_watches_the_robot_camera_once_a_demonstration_ended(router_endpoint, client):
+    # What the demo does: the demonstration first, then the robot's camera to act on it.
+    cfg = VisionServiceConfig(
+        source="demo",
+        demo_frames=30,
+        loop=False,
+        then_source="zenoh:",
+        max_fps=200.0,
+        schema_timeout_secs=0.1,
+    )
+    objects = Inbox(client, keys.PERCEPT_OBJECTS, Objects)
+    publisher = client.declare_publisher(keys.ROBOT_CAMERA)
+    stop, thread = _start(run_vision, cfg, router_endpoint)
+    try:
+        assert wait_for_match(publisher)
+        objects.wait_for(lambda o: o.seq >= 29, within_secs=30)  # the demonstration's frames
+        for i in range(200):  # bounded: until vision has switched and answers a robot frame
+            publisher.put(_good_frame(t=1_800_000_000.0 + i))
+            try:
+                seen = objects.wait_for(
+                    lambda o: any(x.position_robot_m is not None for x in o.objects), 0.2
+                )
+                break
+            except AssertionError:
+                continue
+        else:
+            raise AssertionError("vision never took robot/camera after the demonstration")
+        assert seen.t >= 1_800_000_000.0
+    finally:
+        stop.set()
+        thread.join(10)
+        publisher.undeclare()
+        objects.close()

@@ -373,6 +373,9 @@ class VisionServiceConfig:
     demo_frames: int = 90
     # Start a finished video, folder or demo again from the first frame.
     loop: bool = True
+    # What to watch once a source that does not loop has ended (e.g. "zenoh:" after a
+    # demonstration: the robot's camera, to carry out what was watched); empty: stop.
+    then_source: str = ""
     # Highest frame rate delivered from a file, folder or the demo, frames per second.
     max_fps: float = 30.0
     # How long to wait at start for schema/info (the arm's reach), seconds.

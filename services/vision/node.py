@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 import threading
 from collections.abc import Iterator
+from dataclasses import replace
 from typing import Any
 
 import msgspec
@@ -132,7 +133,12 @@ def _loop(  # noqa: PLR0917 - the thread's positional arguments
                 )
                 if num_frames is not None and count >= num_frames:
                     return
-            return  # the source ended and does not loop
+            if not cfg.then_source or cfg.loop:
+                return  # the source ended and does not loop
+            # It ended and another follows: another camera, with its own tracks.
+            log.info("%s ended after %d frames; watching %s", cfg.source, count, cfg.then_source)
+            cfg = replace(cfg, source=cfg.then_source, then_source="")
+            key, state = zenoh_key(cfg.source), new_state(vision_cfg)
         except Exception as exc:  # noqa: BLE001 - a broken source must not take the service down
             log.warning("the frame source failed (%s); reopening in %.1f s", exc, delay_secs)
             stop.wait(delay_secs)
