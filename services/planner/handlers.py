@@ -204,6 +204,7 @@ class PlannerHandlers:
         """``actions/execute``: a complex action (or a task's plan) on the robot, or rehearsed."""
         try:
             steps, init, goal, objects = self._executable(request)
+            self._on_plan(request.name, steps)
             if not request.rehearse:
                 return self._on_robot(request.name, steps, objects)
             result = rehearse(

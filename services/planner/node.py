@@ -95,6 +95,8 @@ def run(
 
         def on_status(message: ActionStatus) -> None:
             status.put(message)
+            if view is not None:
+                view.log_status(message)
 
         def on_plan(name: str, steps: list[Action]) -> None:
             if view is not None:

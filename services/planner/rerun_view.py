@@ -8,7 +8,7 @@ import rerun as rr
 
 from services.planner.actions import Action
 from services.planner.values import fact
-from shared.messages import StateSnapshot
+from shared.messages import ActionStatus, StateSnapshot
 
 
 class PlannerView:
@@ -29,6 +29,12 @@ class PlannerView:
             lines.append(f"| {i} | {action.label} | {pre} | {post} |")
         self.rec.log("planner/plan", rr.TextDocument("\n".join(lines), media_type="text/markdown"))
         self.rec.log("planner/events", rr.TextLog(f"plan {name}: {len(steps)} steps"))
+
+    def log_status(self, status: ActionStatus) -> None:
+        """Log an execution's progress: the current action and how it went."""
+        self.rec.set_time("time", timestamp=status.t)
+        text = f"{status.name} step {status.step}: {status.action}({status.object}) {status.status}"
+        self.rec.log("planner/action", rr.TextLog(text))
 
     def log_state(self, snapshot: StateSnapshot) -> None:
         """Log a snapshot, and which of the current plan's pre-conditions it meets."""

@@ -7,7 +7,7 @@ import rerun as rr
 from services.planner.library import ActionLibrary
 from services.planner.rerun_view import PlannerView
 from services.planner.search import plan
-from shared.messages import StateSnapshot
+from shared.messages import ActionStatus, StateSnapshot
 from tests.fakes.rrd import recording_entities
 
 
@@ -21,6 +21,17 @@ def test_plan_state_and_conditions_are_logged(tmp_path):
     view.log_state(
         StateSnapshot(t=1.0, seq=0, state={"fridge_handle.visible": False}, reading="robot")
     )
+    view.log_status(
+        ActionStatus(
+            t=1.1,
+            seq=0,
+            name="open_door",
+            step=0,
+            action="Search",
+            object="fridge_handle",
+            status="running",
+        )
+    )
     rec.flush()
     del view, rec
     ids, entities = recording_entities(path)
@@ -30,4 +41,5 @@ def test_plan_state_and_conditions_are_logged(tmp_path):
         "/planner/state/robot",
         "/planner/conditions/robot",
         "/planner/conditions_met/robot",
+        "/planner/action",
     } <= entities
