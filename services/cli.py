@@ -61,6 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
         _add_camera_check(sub)
     if {"planner", "vision"} <= set(available_services()):
         _add_door_check(sub)
+    if {"robot", "schema", "planner", "vision"} <= set(available_services()):
+        _add_exec_check(sub)
     for name in ("robot", "library", "vision", "planner"):
         if has_module(name, "commands"):
             importlib.import_module(f"services.{name}.commands").add_commands(sub)
@@ -345,6 +347,36 @@ def _run_door_check(args: argparse.Namespace) -> int:
     result = summary(runs)
     print(json.dumps(result, indent=2))
     return 0 if result["learnt_paper_steps"].startswith(f"{len(runs)} of") else 1
+
+
+def _add_exec_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    check = sub.add_parser(
+        "exec-check",
+        help="the planner opens the simulated door over Zenoh, with the simulator's faults",
+        description="For each fault and seed: an embedded router; robot (simulator), schema, "
+        "vision (robot/camera) and planner in this process; actions/execute open_door. Prints "
+        "per run: outcome, the door's true final angle, time to open, retries, re-plans, frames "
+        "to the handle's first sighting, reason.",
+    )
+    check.add_argument("--seeds", default="0,1,2", help="comma-separated simulator seeds")
+    check.add_argument(
+        "--fault", default="none", help="none, a fault name, or all (see services.exec_check)"
+    )
+    check.add_argument("--json", action="store_true", help="print one JSON object instead")
+    check.set_defaults(func=_run_exec_check)
+
+
+def _run_exec_check(args: argparse.Namespace) -> int:
+    from services.exec_check import FAULTS, opened, run_exec, summary, table  # noqa: PLC0415
+
+    faults = list(FAULTS) if args.fault == "all" else args.fault.split(",")
+    if any(f not in FAULTS for f in faults):
+        print(f"exec-check: --fault takes all or some of {', '.join(FAULTS)}", file=sys.stderr)
+        return 2
+    seeds = [int(s) for s in args.seeds.split(",")]
+    runs = [run_exec(seed, fault) for fault in faults for seed in seeds]
+    print(json.dumps(summary(runs), indent=2) if args.json else table(runs))
+    return 0 if all(opened(r) for r in runs) else 1
 
 
 if __name__ == "__main__":
