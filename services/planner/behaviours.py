@@ -18,7 +18,20 @@ from services.planner.carry import carry, follow
 from services.planner.motor import Motor, object_at
 
 
+def _let_go(m: Motor) -> None:
+    """Open a closed gripper before the base drives or the gripper closes again.
+
+    Driving with the fingers closed drags whatever they may hold (a door handle the percept
+    lost sight of); and a gripper grasps on closing, so a second grasp needs it open first.
+    """
+    if "agent.gripper=closed" in m.facts_now():
+        m.body.gripper("open")
+        m.commanded()
+        m.until(frozenset({"agent.gripper=open"}), m.cfg.gripper_secs)
+
+
 def _search(m: Motor, action: Action) -> bool:
+    _let_go(m)
     turn = m.cfg.turn_radps
     last = {"t": -math.inf}
 
@@ -36,6 +49,8 @@ def _search(m: Motor, action: Action) -> bool:
 
 
 def _approach(m: Motor, action: Action) -> bool:
+    _let_go(m)
+
     def tick(_seen: Seen) -> bool:
         obj = m.body.seen(action.object, newer_than=m.mark - m.cfg.stale_secs)
         if obj is None or not obj.visible:
@@ -85,6 +100,7 @@ def _gripper(m: Motor, action: Action, *, close: bool) -> bool:
 
 
 def _grab(m: Motor, action: Action) -> bool:
+    _let_go(m)  # a retry after a grasp that slipped
     return _gripper(m, action, close=True)
 
 

@@ -10,12 +10,15 @@ base moves): the door is pulled by the arm and walked open by the base.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Sequence
 
 from services.planner.actions import Action
-from services.planner.body import Vec3
+from services.planner.body import Seen, Vec3
 from services.planner.motor import Motor, object_at
+
+log = logging.getLogger(__name__)
 
 
 def door_arc_m(
@@ -88,14 +91,27 @@ def follow(m: Motor, action: Action, path_arm_m: Sequence[Vec3]) -> bool:
     held = frozenset(f for f in action.pre if f.startswith(f"{action.object}.held"))
     for point in world:
         assert point is not None
-        if not _within_reach(m, point, hold_world=previous) or not _hand_to(m, point):
+        if not _within_reach(m, point, hold_world=previous):
+            log.info("carry: %s out of the arm's room even after backing away", point)
+            return False
+        if not _hand_to(m, point):
+            log.info("carry: the hand cannot reach %s", point)
             return False
         previous = point
         m.commanded()
         seen = m.body.snapshot(newer_than=m.mark, timeout_secs=1.0)
-        if seen is not None and held and not held <= m.facts(seen):
+        if seen is not None and held and _slipped(m, seen, name=action.object, held=held):
+            log.info("carry: %s not held any more: %s", action.object, dict(seen.state))
             return False  # it slipped out of the hand: no use pulling on
     return m.until(action.adds, action.schema.watchdog_secs)
+
+
+def _slipped(m: Motor, seen: Seen, *, name: str, held: frozenset[str]) -> bool:
+    """Whether ``seen`` says the object left the hand, and is seen near enough to believe it."""
+    if held <= m.facts(seen):
+        return False
+    distance_m = seen.state.get(f"{name}.distance_m")
+    return isinstance(distance_m, float) and distance_m <= m.cfg.slip_seen_within_m
 
 
 def _hand_to(m: Motor, point_world: Vec3, *, wait: bool = True) -> bool:

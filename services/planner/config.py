@@ -43,6 +43,12 @@ class ExecutionConfig:
     carry_back_mps: float = 0.06
     # Which side of the handle the door's hinge is, seen from the robot: "right" or "left".
     hinge_side: str = "right"
+    # How long the gripper may take to open before a drive or a second grasp, seconds.
+    gripper_secs: float = 6.0
+    # While carrying, a held object seen not held counts as slipped only when seen within this
+    # of the hand, metres: the hand cannot get further from it between two waypoints, so a
+    # percept further away is a misperception (a handle cut by the image's edge), not a slip.
+    slip_seen_within_m: float = 0.3
     # The arm is where it was sent when every joint is within this, radians.
     arm_tolerance_rad: float = 0.05
     # The arm's home pose (Leave, Release, Withdraw), radians.

@@ -102,7 +102,7 @@ class Execution:
         return self.belief
 
     def _now_facts(self) -> frozenset[Fact]:
-        seen = self.body.snapshot(newer_than=self.motor.mark, timeout_secs=2.0)
+        seen = self.motor.next_snapshot(timeout_secs=2.0)
         if seen is None:
             raise _FailedError("no fresh environment-robot snapshot (percept/state) to act on")
         return self._facts_of(seen)

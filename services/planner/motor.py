@@ -22,6 +22,8 @@ class Motor:
     params: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     #: Time of the last command: percepts older than it do not confirm anything.
     mark: float = 0.0
+    #: Stamp of the latest snapshot read: the next read is of a newer one.
+    read_t: float = 0.0
 
     def commanded(self) -> None:
         """Note that a command was just sent."""
@@ -39,7 +41,7 @@ class Motor:
         """
         deadline = self.body.now() + watchdog_secs
         while self.body.now() < deadline:
-            seen = self.body.snapshot(newer_than=self.mark, timeout_secs=0.5)
+            seen = self.next_snapshot(timeout_secs=0.5)
             if seen is None:
                 continue
             if post <= self.facts(seen):
@@ -47,6 +49,25 @@ class Motor:
             if tick is not None and not tick(seen):
                 return False
         return False
+
+    def facts_now(self) -> frozenset[Fact]:
+        """What the latest fresh snapshot says (nothing when none comes within a second)."""
+        seen = self.body.snapshot(
+            newer_than=self.body.now() - self.cfg.stale_secs, timeout_secs=1.0
+        )
+        return frozenset() if seen is None else self.facts(seen)
+
+    def next_snapshot(self, *, timeout_secs: float) -> Seen | None:
+        """A snapshot newer than the last command and than the last one read, or None.
+
+        Each snapshot is read once: asking again waits for the next one instead of spinning on
+        the same (a body may hand the newest over and over), and what confirms an effect was
+        stamped after the command that should have made it.
+        """
+        seen = self.body.snapshot(newer_than=max(self.mark, self.read_t), timeout_secs=timeout_secs)
+        if seen is not None:
+            self.read_t = seen.t_secs
+        return seen
 
 
 def object_at(m: Motor, name: str, *, fresh: bool = False) -> Vec3 | None:
