@@ -16,7 +16,6 @@ It prints a short summary and writes a Rerun recording (``DIR/<process>.rrd``, o
 from __future__ import annotations
 
 import math
-import tempfile
 import threading
 import time
 from collections.abc import Callable
@@ -29,16 +28,17 @@ import numpy as np
 import zenoh
 
 from services.demo_actions import actions_stage
+from services.demo_door import door_stage
+from services.demo_stack import Stack, StackError, demo_stack
 from services.registry import available_services
 from services.schema.config import FitConfig
 from services.schema.loader import load_description
 from services.schema.path import fit_path_to_workspace
-from services.supervisor import UpConfig, free_endpoint, run_up
 from services.vision.letters import LETTERS, write_letter
 from shared import keys
 from shared.codec import decode_error, encode
 from shared.messages import RobotState, Target
-from shared.session import client_config, open_session
+from shared.session import open_session
 
 #: Demonstrations vision plays before it stops publishing (the arm is then free for the rest).
 LOOPS = 4
@@ -116,46 +116,28 @@ class Client:
 def run_demo(cfg: DemoConfig) -> DemoSummary:
     """Start a stack, run every stage, stop the stack; return the summary."""
     summary = DemoSummary()
-    endpoint = free_endpoint()
     # The demonstration plays once every other service is up, so none of them misses it.
     others = [name for name in available_services() if name != "vision"]
-    with tempfile.TemporaryDirectory(prefix="imitate-demo-") as scratch:
-        up = UpConfig(
-            listen=[endpoint],
-            rerun=cfg.rerun,
-            data_dir=cfg.data_dir or Path(scratch),
-            log_level="WARNING",
-            extra_args={"vision": ["--num-frames", str(LOOPS * cfg.demo_frames),
-                                   "--cfg", f"demo_letter:{cfg.letter}",
-                                   "--cfg", f"demo_frames:{cfg.demo_frames}",
-                                   "--cfg", f"start_after:{','.join(others)}"]},
-        )  # fmt: skip
-        stop, ready = threading.Event(), threading.Event()
-        stack = threading.Thread(
-            target=run_up, args=(up,), kwargs={"stop": stop, "on_ready": lambda _n: ready.set()}
-        )
-        stack.start()
-        try:
-            deadline = time.monotonic() + 120
-            while not ready.wait(0.5):
-                if not stack.is_alive() or time.monotonic() > deadline:
-                    raise DemoError("the services did not come up (see their messages above)")
-            summary.add(f"stack up on {endpoint}: {', '.join(available_services())}")
-            with open_session(client_config([endpoint], timeout_secs=10)) as session:
+    vision_args = ["--num-frames", str(LOOPS * cfg.demo_frames),
+                   "--cfg", f"demo_letter:{cfg.letter}", "--cfg", f"demo_frames:{cfg.demo_frames}",
+                   "--cfg", f"start_after:{','.join(others)}"]  # fmt: skip
+    try:
+        with demo_stack(rerun=cfg.rerun, data_dir=cfg.data_dir, vision_args=vision_args) as stack:
+            summary.add(f"stack up on {stack.endpoint}: {', '.join(available_services())}")
+            with open_session(stack.zenoh_cfg) as session:
                 try:
-                    _stages(Client(session), cfg, summary)
+                    _stages(Client(session), cfg, summary, stack=stack)
                 finally:
                     if "watch" in summary.values:
                         summary.values.pop("watch").close()
-        finally:
-            stop.set()
-            stack.join(30)
+    except StackError as exc:
+        summary.fail(str(exc))
     if cfg.rerun.startswith("save:"):
         summary.add(f"Rerun recording: rerun {cfg.rerun[5:]}/*.rrd")
     return summary
 
 
-def _stages(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
+def _stages(client: Client, cfg: DemoConfig, summary: DemoSummary, *, stack: Stack) -> None:
     stages: list[tuple[str, Callable[[], None]]] = [
         ("immediate imitation", lambda: _watch(client, cfg, summary)),
         ("body schema", lambda: _schema(client, cfg, summary)),
@@ -165,19 +147,19 @@ def _stages(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
             ("movement library", lambda: _learn(client, cfg, summary)),
             ("recognition and deferred imitation", lambda: _recognise(client, cfg, summary)),
         ]
-    if "planner" in available_services():
-        stages.append(
-            (
-                "actions on objects (in the model; the robot does not move yet)",
-                lambda: actions_stage(client, summary.add, DemoError),
-            )
-        )
+    if {"planner", "vision"} <= set(available_services()):
+        stages.append(("imitation of actions on objects", lambda: _objects(client, summary, stack)))
     for name, stage in stages:
         summary.add(f"== {name}")
         try:
             stage()
         except DemoError as exc:
             summary.fail(f"{name}: {exc}")
+
+
+def _objects(client: Client, summary: DemoSummary, stack: Stack) -> None:
+    actions_stage(client, summary.add, DemoError)
+    door_stage(client, summary.add, DemoError, zenoh_cfg=stack.zenoh_cfg, truth=stack.truth)
 
 
 class _Watch:

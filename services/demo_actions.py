@@ -1,7 +1,7 @@
-"""The demo's stage of actions on objects, in the planner's model (the robot does not move).
+"""The demo's plan of the ``open_door`` task (``actions/plan``, the paper's Figure 11).
 
-Over Zenoh only: the plan of the ``open_door`` task (``actions/plan``, the paper's Figure 11)
-and its mental rehearsal (``actions/execute`` with ``rehearse``).
+The stage of actions on objects starts with it; ``demo_door`` watches, learns, rehearses and
+executes.
 """
 
 from __future__ import annotations
@@ -28,8 +28,3 @@ def actions_stage(
         raise error(f"actions/plan found no plan for open_door: {plan['reason']}")
     names = ", ".join(s["action"] for s in plan["plan"])
     say(f"  plan open_door: {names} ({took_ms:.1f} ms over Zenoh)")
-    rehearsal = client.ask(keys.ACTIONS_EXECUTE, {"name": "open_door", "rehearse": True})
-    if not rehearsal["success"]:
-        raise error(f"the rehearsal of open_door failed: {rehearsal['reason']}")
-    door = rehearsal["predicted"][-1]["state"].get("fridge_handle.door")
-    say(f"  rehearsed in the model: {rehearsal['steps_done']} steps, predicted door {door}")

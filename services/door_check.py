@@ -91,7 +91,7 @@ def serving(
         thread.join(10.0)
 
 
-class _Watch:
+class Watch:
     """What the check's own session receives: object percepts and state snapshots."""
 
     def __init__(self, session: zenoh.Session) -> None:
@@ -124,12 +124,16 @@ class _Watch:
             count -= snapshot["t"] >= t
 
     def close(self) -> None:
+        """Undeclare the subscriptions."""
         for sub in self._subs:
             sub.undeclare()
 
 
-def _learn(session: zenoh.Session, since_t: float, until_t: float) -> list[str]:
-    request = {"name": "open_fridge", "watched": {"since_t": since_t, "until_t": until_t}}
+def learn_watched(
+    session: zenoh.Session, since_t: float, until_t: float, *, name: str = "open_fridge"
+) -> list[str]:
+    """``actions/learn`` over what the planner watched between two times: the steps."""
+    request = {"name": name, "watched": {"since_t": since_t, "until_t": until_t}, "replace": True}
     for reply in session.get(keys.ACTIONS_LEARN, payload=json.dumps(request), timeout=10.0):
         if reply.ok is None:
             error = reply.err.payload.to_bytes().decode() if reply.err is not None else "?"
@@ -193,7 +197,7 @@ def run_door(seed: int, *, replay_to: Path | None = None) -> DoorRun:
         schema_timeout_secs=0.1,
     )
     with open_session(router_config([endpoint])), open_session(zcfg) as session:
-        watch = _Watch(session)
+        watch = Watch(session)
         try:
             with serving(run_planner, PlannerConfig(), zcfg):
                 _wait_planner(session)
@@ -201,7 +205,7 @@ def run_door(seed: int, *, replay_to: Path | None = None) -> DoorRun:
                     with serving(run_vision, vision_cfg, zcfg):
                         since_t, until_t = watch.objects_until(frames - 1)
                         watch.states_at(until_t)
-                    steps = _learn(session, since_t, until_t)
+                    steps = learn_watched(session, since_t, until_t)
             live = list(watch.seen_states)
             replayed = None
             if replay_to is not None:
@@ -247,7 +251,7 @@ def _recording(
 
 
 def _from_recording(
-    path: Path, endpoint: str, *, session: zenoh.Session, watch: _Watch
+    path: Path, endpoint: str, *, session: zenoh.Session, watch: Watch
 ) -> list[str]:
     """Replay ``path`` into a fresh planner; the steps it learns over the recording's times."""
     with path.open("rb") as handle:
@@ -267,7 +271,7 @@ def _from_recording(
         _wait_planner(session)
         replay(path, connect=[endpoint], stop=threading.Event())
         watch.states_at(until_t, count=recorded + 1)
-        return _learn(session, since_t, until_t)
+        return learn_watched(session, since_t, until_t)
 
 
 def summary(runs: list[DoorRun]) -> dict[str, Any]:

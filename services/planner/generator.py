@@ -122,9 +122,11 @@ class StateGenerator:
         objects: Mapping[str, str],
         *,
         history: int = 64,
+        gap_secs: float = 2.0,
     ) -> None:
         """Generate snapshots of ``objects`` (name -> type) with ``rules``."""
         self.rules = rules
+        self.gap_secs = gap_secs
         self.objects = dict(objects)
         self._params = {
             f"{o}.{k}": float(v) for o, t in objects.items() for k, v in machines[t].params.items()
@@ -148,10 +150,14 @@ class StateGenerator:
     def update(self, reading: Reading) -> dict[str, Value]:
         """The snapshot of ``reading``; it joins the history.
 
-        A reading older than the last one starts the history anew (a recording played back).
+        A reading older than the last one (a recording played back), or one after a pause of
+        more than ``gap_secs`` (another demonstration), starts the history anew.
         """
-        if self.history and reading.t_secs < float(self.history[-1]["t_secs"]):
-            self.reset()
+        if self.history:
+            last = float(self.history[-1]["t_secs"])
+            # Back in time (a recording played back) or after a pause: a new stream of percepts.
+            if reading.t_secs < last or reading.t_secs - last > self.gap_secs:
+                self.reset()
         now = self.measure(reading)
         scope = Scope(
             now, {**self.rules.params, **self._params}, list(self.history), list(self.objects)
@@ -190,8 +196,9 @@ class StateGenerator:
             obj = seen_now.get(name)
             now[f"{name}.seen"] = obj is not None and obj.visible
             p = obj.position_m if obj is not None and obj.visible else None
-            if p is None and self.history and self.history[-1].get(f"{name}.held") is True:
-                # Out of view in the hand: it is where the hand is (proprioception).
+            if self._in_hand(name, p, reading):
+                # Held and out of view, or seen implausibly far from the closed hand (a blob cut
+                # by the image's edge): it is where the hand is (proprioception).
                 p = reading.hand_m
             if p is None:
                 continue
@@ -210,6 +217,21 @@ class StateGenerator:
                 if hand_moved is not None:
                     now[f"{name}.apart_m"] = math.dist(moved, hand_moved)
         return now
+
+    def _in_hand(self, name: str, seen_m: Vec3 | None, reading: Reading) -> bool:
+        """Whether ``name`` is to be taken where the hand is rather than where it is seen.
+
+        It was held in the last snapshot, and now it is out of view, or the gripper is still
+        closed and it is seen farther from the hand than ``held_trust_m``: nearer than that, a
+        seen object that parts from the hand has slipped out of it, and that must show.
+        """
+        if not self.history or self.history[-1].get(f"{name}.held") is not True:
+            return False
+        if seen_m is None:
+            return reading.hand_m is not None
+        trust = self.rules.params.get("held_trust_m", math.inf)
+        apart = _dist(seen_m, reading.hand_m)
+        return reading.gripper_closed is True and apart is not None and apart > trust
 
     def _past(self, window: int) -> dict[str, Value] | None:
         return self.history[-window] if 1 <= window <= len(self.history) else None

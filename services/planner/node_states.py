@@ -90,7 +90,9 @@ class SnapshotLoop:
             if reading is not None:
                 snapshot = self._snapshot(self.observing, reading, "demonstrator")
                 self.watched.add(reading.t_secs, snapshot.state)
-        if robot is not None and robot.connected and abs(robot.t - objects.t) <= fresh:
+        # Only a camera on the robot says where things are from where the robot stands.
+        on_robot = objects.camera_on_robot
+        if on_robot and robot is not None and robot.connected and abs(robot.t - objects.t) <= fresh:
             hand = self._gripper(robot)
             reading = robot_reading(
                 objects,

@@ -29,6 +29,10 @@ def arm_length_px(body: Demonstrator) -> float | None:
     return math.dist(shoulder, elbow) + math.dist(elbow, wrist)
 
 
+#: Percepts this far apart belong to different demonstrations, seconds.
+GAP_SECS = 2.0
+
+
 class SteadyScale:
     """The median of the demonstrator's arm length over the last frames, pixels.
 
@@ -40,8 +44,8 @@ class SteadyScale:
 
     def update(self, body: Demonstrator) -> float | None:
         """Add this frame's arm; return the median (None before any)."""
-        if self._lengths and body.t < self._lengths[-1][0]:
-            self._lengths.clear()  # a recording played back: a new demonstration
+        if self._lengths and not 0 <= body.t - self._lengths[-1][0] <= GAP_SECS:
+            self._lengths.clear()  # played back, or after a pause: a new demonstration
         length = arm_length_px(body)
         if length is not None and length > 0:
             self._lengths.append((body.t, length))

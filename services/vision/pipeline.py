@@ -114,6 +114,7 @@ def process_blobs(
         target=target,
         target_confidence=confidence,
         objects=_objects(blobs, size, cfg),
+        camera_on_robot=cfg.camera.xyz_on_robot_m is not None,
     )
 
 

@@ -74,6 +74,8 @@ class FrameResult:
     # Confidence of the target: the lowest of the shoulder's and the wrist's.
     target_confidence: float
     objects: tuple[ObjectSighting, ...]
+    # The frame came from a camera on the robot (``CameraConfig.xyz_on_robot_m`` known).
+    camera_on_robot: bool = False
 
     def marker(self, name: str) -> MarkerResult | None:
         """Return the marker called ``name``, or None when it has no active track."""
@@ -96,7 +98,11 @@ class FrameResult:
         if self.target is not None:
             target = {**stamp, **asdict(self.target), "confidence": self.target_confidence}
             target["pose"] = list(self.target.pose)
-        objects = {**stamp, "objects": [_object_dict(o) for o in self.objects]}
+        objects = {
+            **stamp,
+            "objects": [_object_dict(o) for o in self.objects],
+            "camera_on_robot": self.camera_on_robot,
+        }
         return {
             "markers": markers,
             "demonstrator": demonstrator,

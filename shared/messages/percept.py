@@ -95,6 +95,9 @@ class Objects(Stamped):
     """``percept/objects``: the objects in one frame."""
 
     objects: list[ObjectPercept]
+    #: True when the frame came from a camera on the robot (its place there known): only such
+    #: percepts tell the robot where objects are from where it stands.
+    camera_on_robot: bool = False
 
 
 class StateSnapshot(Stamped):

@@ -242,3 +242,26 @@ def test_a_still_handle_stays_shut_when_the_arm_looks_shorter():
         )
     # Frame by frame, 900 px * (0.6 / 240 - 0.6 / 300) = 0.45 m of apparent motion: "open".
     assert snap["fridge_handle.door"] == "shut"
+
+
+def test_a_held_object_seen_far_from_the_closed_hand_is_in_the_hand():
+    gen = StateGenerator(RULES, DOMAIN.machines, OBJECTS)
+    hand = (0.5, 0.0, 0.3)
+    for t, seen, closed in (
+        (0.0, hand, True),
+        (0.1, hand, True),
+        (0.2, (1.9, 0.0, 0.3), True),  # a blob cut by the image's edge
+        (0.3, (0.58, 0.0, 0.3), True),
+    ):  # parted from the hand: slipped
+        snap = gen.update(
+            Reading(
+                t,
+                (ObjectReading("fridge_handle", True, seen),),
+                hand_m=hand,
+                reach_m=0.48,
+                gripper_closed=closed,
+            )
+        )
+        if t == 0.2:
+            assert snap["fridge_handle.held"] is True and snap["fridge_handle.distance_m"] == 0.0
+    assert snap["fridge_handle.held"] is False
