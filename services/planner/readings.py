@@ -113,6 +113,8 @@ def object_in_arm(o: ObjectPercept, camera_in_arm_m: Vec3, arm_in_robot_m: Vec3)
     The robot-frame position (the source knew the camera's place on the robot) is preferred to
     the camera-frame one with the configured camera place.
     """
+    if o.partial:
+        return None  # cut by the image's edge: its width, and so its place, is wrong
     if o.position_robot_m is not None and len(o.position_robot_m) == 3:
         x, y, z = o.position_robot_m
         return (x - arm_in_robot_m[0], y - arm_in_robot_m[1], z - arm_in_robot_m[2])

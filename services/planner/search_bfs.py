@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections import deque
 
 from services.planner.actions import Action, Task
-from services.planner.search_common import DEFAULT_MAX_SECS, DEFAULT_MAX_STATES, Budget
+from services.planner.search_common import DEFAULT_MAX_SECS, DEFAULT_MAX_STATES, Budget, extract
 from services.planner.values import Fact
 
 
@@ -56,18 +56,7 @@ def bfs(
                 continue
             parents[child] = (state, action)
             if goal & child == goal:
-                return _extract(parents, child)
+                return extract(parents, child)
             budget.spend(len(parents))
             queue.append(child)
     return None
-
-
-def _extract(parents: dict[int, tuple[int, Action] | None], state: int) -> list[Action]:
-    plan = []
-    link = parents[state]
-    while link is not None:
-        state, action = link
-        plan.append(action)
-        link = parents[state]
-    plan.reverse()
-    return plan

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
+from typing import TypeVar
 
 from services.planner.actions import Action
 from services.planner.values import Fact
 
 State = frozenset[Fact]
+S = TypeVar("S")
 Parents = dict[State, tuple[State, Action] | None]
 
 #: States a search may generate before it gives up (bounds a query's memory: ~1 kB a state).
@@ -43,8 +46,8 @@ class Budget:
             raise SearchLimitError(f"{self.name} stopped after {self.max_secs} s")
 
 
-def extract(parents: Parents, state: State) -> list[Action]:
-    """The actions that led from the initial state to ``state``."""
+def extract(parents: Mapping[S, tuple[S, Action] | None], state: S) -> list[Action]:
+    """The actions that led from the initial state to ``state`` (of any state type)."""
     plan = []
     link = parents[state]
     while link is not None:

@@ -45,6 +45,9 @@ class ObjectSighting:
     position_m: tuple[float, float, float] | None
     # The same, frame=robot (x forward, y left, z up); None without a width or a camera pose.
     position_robot_m: tuple[float, float, float] | None = None
+    # The blob touches the frame's left or right edge: part of the object's width is outside,
+    # so the distance from it is not to be trusted (a cut at the top or bottom keeps the width).
+    partial: bool = False
 
 
 def sight_object(
@@ -89,7 +92,14 @@ def sight_object(
         distance_m=distance,
         position_m=position,
         position_robot_m=robot,
+        partial=at_edge(blob, frame_size),
     )
+
+
+def at_edge(blob: Blob, frame_size: tuple[int, int]) -> bool:
+    """True when ``blob`` reaches the frame's left or right border (within a pixel)."""
+    half_w = blob.width_px / 2 + 1.0
+    return blob.u_px - half_w <= 0.0 or blob.u_px + half_w >= frame_size[0] - 1
 
 
 def _depth_m(  # noqa: PLR0917 - keyword-only past the blob and its coordinate

@@ -86,6 +86,8 @@ class ObjectPercept(Message):
     depth_m: float | None = None
     #: Position in the camera frame (x right, y down, z forward), metres; null without a width.
     position_m: list[float] | None = None
+    #: The object is cut by the frame's edge: its distance and positions are not to be trusted.
+    partial: bool = False
     #: Position in the robot frame (x forward, y left, z up), metres; null without a width or
     #: without a camera pose on the robot (a ``robot/camera`` frame gives one).
     position_robot_m: list[float] | None = None

@@ -13,33 +13,16 @@ from services.vision.letters import write_letter
 from shared import keys
 from shared.codec import encode
 from shared.messages import Target
-from shared.session import client_config
-from tests.fakes.zenoh_client import ask, ask_raw, wait_for_match, wait_for_tokens
+from tests.fakes.services import services
+from tests.fakes.zenoh_client import ask, ask_raw, wait_for_match
 
 
 @pytest.fixture
 def library_service(router_endpoint, client):
-    running = []
-
-    def start(data_dir=None):
-        cfg = with_data_dir(LibraryConfig(), data_dir)
-        stop, ready = threading.Event(), threading.Event()
-        thread = threading.Thread(
-            target=run,
-            args=(cfg, client_config([router_endpoint], timeout_secs=5)),
-            kwargs={"stop": stop, "ready": ready},
-            daemon=True,
+    with services(router_endpoint, client) as started:
+        yield lambda data_dir=None: started.start(
+            run, with_data_dir(LibraryConfig(), data_dir), name="library"
         )
-        thread.start()
-        assert ready.wait(60)
-        assert "library" in wait_for_tokens(client, ["library"], within_secs=10)
-        running.append((stop, thread))
-        return stop, thread
-
-    yield start
-    for stop, thread in running:
-        stop.set()
-        thread.join(10)
 
 
 def _letter(name: str, writer: int) -> list[list[float]]:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import queue
-import threading
 
 import pytest
 
@@ -13,34 +12,17 @@ from services.planner.node import run, with_data_dir
 from shared import keys
 from shared.codec import encode
 from shared.messages import Demonstrator, DemonstratorJoint, ObjectPercept, Objects
-from shared.session import client_config
-from tests.fakes.zenoh_client import ask, ask_raw, wait_for_match, wait_for_tokens
+from tests.fakes.services import services
+from tests.fakes.zenoh_client import ask, ask_raw, wait_for_match
 from tests.services.planner.test_planner_learning import PAPER_DOOR, door_demonstration
 
 
 @pytest.fixture
 def planner_service(router_endpoint, client):
-    running = []
-
-    def start(data_dir=None):
-        cfg = with_data_dir(PlannerConfig(), data_dir)
-        stop, ready = threading.Event(), threading.Event()
-        thread = threading.Thread(
-            target=run,
-            args=(cfg, client_config([router_endpoint], timeout_secs=5)),
-            kwargs={"stop": stop, "ready": ready},
-            daemon=True,
+    with services(router_endpoint, client) as started:
+        yield lambda data_dir=None: started.start(
+            run, with_data_dir(PlannerConfig(), data_dir), name="planner"
         )
-        thread.start()
-        assert ready.wait(30)
-        assert "planner" in wait_for_tokens(client, ["planner"], within_secs=10)
-        running.append((stop, thread))
-        return stop, thread
-
-    yield start
-    for stop, thread in running:
-        stop.set()
-        thread.join(10)
 
 
 def test_plan_answers_the_papers_plan_for_a_task_and_for_its_state_and_goal(

@@ -50,3 +50,19 @@ def test_focal_length_from_the_field_of_view() -> None:
     assert CameraConfig(fx_px=600.0, fy_px=610.0).focal_px(640) == (600.0, 610.0)
     with pytest.raises(ValueError):
         CameraConfig(horizontal_fov_rad=math.pi)
+
+
+def test_an_object_cut_by_the_left_or_right_edge_is_partial():
+    from services.vision.detect import Blob
+    from services.vision.objects import at_edge
+
+    size = (640, 480)
+    assert at_edge(Blob(u_px=5.0, v_px=240.0, area_px=200.0, width_px=10.0, height_px=20.0), size)
+    assert at_edge(Blob(u_px=636.0, v_px=240.0, area_px=80.0, width_px=6.0, height_px=20.0), size)
+    # Cut at the bottom only: the width, and so the distance, is still whole.
+    assert not at_edge(
+        Blob(u_px=320.0, v_px=470.0, area_px=200.0, width_px=10.0, height_px=40.0), size
+    )
+    assert not at_edge(
+        Blob(u_px=320.0, v_px=240.0, area_px=200.0, width_px=10.0, height_px=20.0), size
+    )
