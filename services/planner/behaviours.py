@@ -119,7 +119,11 @@ def _push(m: Motor, action: Action) -> bool:
 
 
 def _leave(m: Motor, action: Action) -> bool:
+    # Open first, then withdraw: an arm that goes home with the fingers still closed drags
+    # the handle back and shuts the door it opened.
     m.body.gripper("open")
+    m.commanded()
+    m.until(frozenset({"agent.gripper=open"}), m.cfg.gripper_secs)
     return _home(m, action)
 
 
