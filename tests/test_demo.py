@@ -15,13 +15,13 @@ from tests.fakes.rrd import recording_entities
 REPO = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.timeout(450)
+@pytest.mark.timeout(600)
 def test_demo_runs_every_stage_and_writes_one_recording(tmp_path):
     record = tmp_path / "rec"
     result = subprocess.run(
         [sys.executable, "-m", "services.cli", "demo", "--rerun", f"save:{record}",
          "--ik-trials", "30"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=400, check=False,
+        cwd=tmp_path, capture_output=True, text=True, timeout=560, check=False,
     )  # fmt: skip
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
@@ -30,7 +30,10 @@ def test_demo_runs_every_stage_and_writes_one_recording(tmp_path):
     assert reached and int(reached.group(1)) >= 29, out
     assert "connected=True" in out
     assert "plan open_door: Search, Approach, Reach, Grab, Carry, Leave" in out
+    assert "learnt: Search, Approach, Reach, Grab, Carry, Leave" in out
     assert "predicted door open" in out
+    door = re.search(r"the door is at (\d+) deg", out)
+    assert door and int(door.group(1)) >= 60, out
     files = sorted(record.glob("*.rrd"))
     assert {f.stem for f in files} == set(available_services())
     ids: set[str] = set()

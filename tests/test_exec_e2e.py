@@ -2,8 +2,9 @@
 
 Robot (the simulator, with SimTruth read in this process only), schema, vision on robot/camera
 and the planner, each its own ``run`` in a thread; ``actions/execute open_door``. The door's true
-angle decides. Every run is ``--slow`` for now (see NOT_CONFIRMED). Last, the check that the
-planner reads nothing of the simulator: no robot service import, no key a real robot lacks.
+angle decides. The runs take a minute or two each, so they are ``--slow``; ``imitate demo``
+(tests/test_demo.py) opens the door in every default run. Last, the check that the planner
+reads nothing of the simulator: no robot service import, no key a real robot lacks.
 """
 
 from __future__ import annotations
@@ -19,10 +20,6 @@ from services.exec_check import OPEN_RAD, opened, run_exec, summary
 from shared import keys
 
 PLANNER = Path(__file__).parents[1] / "services" / "planner"
-#: Known open (issue 11): Carry takes the handle along the arc (the true angle reaches ~80 deg),
-#: but near the camera the handle is misperceived, so the percept's door angle never says
-#: "open" and Carry's post-condition is not confirmed; slow until that is fixed.
-NOT_CONFIRMED = pytest.mark.xfail(reason="door open not confirmed by the percept", strict=False)
 
 
 @pytest.mark.parametrize(
@@ -36,7 +33,6 @@ NOT_CONFIRMED = pytest.mark.xfail(reason="door open not confirmed by the percept
         pytest.param("hide_object", 0, marks=pytest.mark.slow),
     ],
 )
-@NOT_CONFIRMED
 def test_the_door_opens(fault, seed):
     run = run_exec(seed, fault)
     assert run.success, f"{run.reason}; statuses {run.statuses}"
