@@ -26,7 +26,7 @@ from services.planner.actions import Action, Task, run_plan
 from services.planner.domain import Domain
 from services.planner.search import SearchLimitError, plan
 from services.planner.search_common import DEFAULT_MAX_STATES
-from services.planner.values import Fact, State, Value, fact, fact_name, split_name
+from services.planner.values import AGENT, Fact, State, Value, fact, fact_name, split_name
 
 CONTAINED, EXTENDED, DISCARDED = "contained", "extended", "discarded"
 
@@ -233,12 +233,20 @@ def learn(
         raise LearnError(f"demonstration: no change an action makes ({seen})")
     # The goal is what the steps make: the world's own changes are no part of it.
     minimal, final = _minimal(ctx, init, steps, made=frozenset(f for f in belief if f in made))
-    goal = {n: _typed(ctx, n, v) for n, v in _values(final).items()}
+    # The complex action involves the objects it acts on, not every object that was in view:
+    # carried out elsewhere, an object it never touched must not become a goal to search for.
+    involved = {a.object for a in minimal if a.object}
+
+    def mine(name: str) -> bool:
+        obj = split_name(name)[0]
+        return obj == AGENT or obj in involved
+
+    goal = {n: _typed(ctx, n, v) for n, v in _values(final).items() if mine(n)}
     return Learnt(
         tuple(minimal),
-        start,
+        {n: v for n, v in start.items() if mine(n)},
         goal,
-        found,
+        {o: t for o, t in found.items() if o in involved},
         tuple(explained),
         unchanged,
         len(steps),
