@@ -15,6 +15,7 @@ from pathlib import Path
 
 import zenoh
 
+from services.checks_cli import add_check_commands
 from services.registry import available_services, has_module, service_main
 from shared.rerun_log import RerunSink
 from shared.runtime import stop_on_signals
@@ -57,12 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_record(sub)
     _add_demo(sub)
     _add_bench(sub)
-    if {"robot", "vision"} <= set(available_services()):
-        _add_camera_check(sub)
-    if {"planner", "vision"} <= set(available_services()):
-        _add_door_check(sub)
-    if {"robot", "schema", "planner", "vision"} <= set(available_services()):
-        _add_exec_check(sub)
+    add_check_commands(sub, set(available_services()))
     for name in ("robot", "library", "vision", "planner"):
         if has_module(name, "commands"):
             importlib.import_module(f"services.{name}.commands").add_commands(sub)
@@ -300,83 +296,6 @@ def _run_bench(args: argparse.Namespace) -> int:
             print(f"== {name}")
             print(json.dumps(result, indent=2))
     return 0
-
-
-def _add_camera_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    check = sub.add_parser(
-        "camera-check",
-        help="vision's object percept on the simulated robot camera, against the truth",
-        description="Render the simulator's camera over a sweep of robot poses, carry each frame "
-        "as robot/camera does (JPEG in JSON), run vision's percept and print its errors against "
-        "World.camera_view (median bearing and distance error, robot-frame position).",
-    )
-    check.set_defaults(func=_run_camera_check)
-
-
-def _run_camera_check(_args: argparse.Namespace) -> int:
-    from services.camera_check import run_sweep, summary  # noqa: PLC0415 - numpy, OpenCV
-
-    print(json.dumps(summary(run_sweep()), indent=2))
-    return 0
-
-
-def _add_door_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    check = sub.add_parser(
-        "door-check",
-        help="vision's door demonstration learnt by the planner over Zenoh, live and replayed",
-        description="For each seed: an embedded router, the planner and vision in this process; "
-        "vision plays the door demonstration once, the planner learns it (actions/learn over "
-        "what it watched); with --replay the percepts are recorded and played back into a "
-        "fresh planner, which learns them again. Prints the learnt steps per seed as JSON.",
-    )
-    check.add_argument("--seeds", default="0", help="comma-separated scene seeds (default 0)")
-    check.add_argument("--replay", action="store_true", help="also learn from a recording")
-    check.set_defaults(func=_run_door_check)
-
-
-def _run_door_check(args: argparse.Namespace) -> int:
-    import tempfile  # noqa: PLC0415
-
-    from services.door_check import run_door, summary  # noqa: PLC0415 - numpy, OpenCV
-
-    runs = []
-    with tempfile.TemporaryDirectory(prefix="door-check-") as tmp:
-        for seed in (int(s) for s in args.seeds.split(",")):
-            path = Path(tmp) / f"door-{seed}.jsonl" if args.replay else None
-            runs.append(run_door(seed, replay_to=path))
-    result = summary(runs)
-    print(json.dumps(result, indent=2))
-    return 0 if result["learnt_paper_steps"].startswith(f"{len(runs)} of") else 1
-
-
-def _add_exec_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    check = sub.add_parser(
-        "exec-check",
-        help="the planner opens the simulated door over Zenoh, with the simulator's faults",
-        description="For each fault and seed: an embedded router; robot (simulator), schema, "
-        "vision (robot/camera) and planner in this process; actions/execute open_door. Prints "
-        "per run: outcome, the door's true final angle, time to open, retries, re-plans, frames "
-        "to the handle's first sighting, reason.",
-    )
-    check.add_argument("--seeds", default="0,1,2", help="comma-separated simulator seeds")
-    check.add_argument(
-        "--fault", default="none", help="none, a fault name, or all (see services.exec_check)"
-    )
-    check.add_argument("--json", action="store_true", help="print one JSON object instead")
-    check.set_defaults(func=_run_exec_check)
-
-
-def _run_exec_check(args: argparse.Namespace) -> int:
-    from services.exec_check import FAULTS, opened, run_exec, summary, table  # noqa: PLC0415
-
-    faults = list(FAULTS) if args.fault == "all" else args.fault.split(",")
-    if any(f not in FAULTS for f in faults):
-        print(f"exec-check: --fault takes all or some of {', '.join(FAULTS)}", file=sys.stderr)
-        return 2
-    seeds = [int(s) for s in args.seeds.split(",")]
-    runs = [run_exec(seed, fault) for fault in faults for seed in seeds]
-    print(json.dumps(summary(runs), indent=2) if args.json else table(runs))
-    return 0 if all(opened(r) for r in runs) else 1
 
 
 if __name__ == "__main__":
