@@ -18,7 +18,7 @@ from services.planner.machines import (
     instance_type,
     load_machines,
 )
-from services.planner.values import AGENT, State, Value, fact, split_name, text
+from services.planner.values import AGENT, State, Value, fact, facts_of, split_name, text
 
 #: Property suffixes of measurable values: accepted in states, never planned on.
 UNIT_SUFFIXES = ("_m", "_rad", "_secs", "_mps", "_radps", "_px")
@@ -139,8 +139,8 @@ class Domain:
             if var is None or var.progress:
                 raise ValueError(f"goal[{name!r}]: only enumerable, non-progress values are goals")
         start = self.initial(found) | self.planned(state, found)
-        init = frozenset(fact(n, v) for n, v in start.items())
-        return Task(init, frozenset(fact(n, v) for n, v in goal.items()), self.ground(found)), found
+        init = facts_of(start)
+        return Task(init, facts_of(goal), self.ground(found)), found
 
     def _ground(self, schema: ActionSchema, obj: str, machine: Machine) -> Action:
         prefix = obj or AGENT

@@ -22,7 +22,7 @@ from services.planner.config import ExecutionConfig
 from services.planner.domain import Domain
 from services.planner.motor import Motor
 from services.planner.search import SearchLimitError, plan
-from services.planner.values import Fact, fact, fact_name
+from services.planner.values import Fact, fact_name, facts_of
 
 #: Called with (step, action, status): running, done, retrying, replanning, skipped, failed.
 OnStatus = Callable[[int, Action, str], None]
@@ -66,7 +66,7 @@ class Execution:
         params = {o: domain.machines[t].params for o, t in self.objects.items()}
         self.motor = Motor(body, cfg, self._facts_of, params)
         self.on_status = on_status or (lambda _i, _a, _s: None)
-        self.belief = frozenset(fact(n, v) for n, v in domain.initial(self.objects).items())
+        self.belief = facts_of(domain.initial(self.objects))
         self.retries = 0
         self.replans = 0
         self.done = 0
@@ -98,7 +98,7 @@ class Execution:
         known = self.domain.planned(seen.state, self.objects)
         names = set(known)
         kept = frozenset(f for f in self.belief if fact_name(f) not in names)
-        self.belief = kept | frozenset(fact(n, v) for n, v in known.items())
+        self.belief = kept | facts_of(known)
         return self.belief
 
     def _now_facts(self) -> frozenset[Fact]:

@@ -12,7 +12,7 @@ import ast
 import math
 import tomllib
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -262,8 +262,3 @@ def _moved(past: Mapping[str, Value] | None, prefix: str, p: Vec3 | None) -> Vec
 
 def _dt(past: Mapping[str, Value], reading: Reading) -> float:
     return reading.t_secs - float(past["t_secs"])
-
-
-def objects_in(readings: Sequence[Reading]) -> list[str]:
-    """Every object name the readings mention, first-seen order."""
-    return list(dict.fromkeys(o.name for r in readings for o in r.objects))

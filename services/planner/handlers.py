@@ -14,7 +14,7 @@ from services.planner.library import ActionLibrary
 from services.planner.rehearsal import BRIDGE, STEP, Rehearsal, rehearse
 from services.planner.search import SearchLimitError, plan
 from services.planner.store import ActionStore, from_json, to_json
-from services.planner.values import Value, fact
+from services.planner.values import Value, facts_of
 from services.planner.watched import WatchedHistory, stabilise
 from services.planner.wire import (
     check_complex,
@@ -276,8 +276,8 @@ class PlannerHandlers:
             except ValueError as exc:
                 raise RequestError(BAD_REQUEST, str(exc)) from exc
             start |= self.domain.planned(request.state, objects)
-        init = frozenset(fact(n, v) for n, v in start.items())
-        return steps, init, frozenset(fact(n, v) for n, v in goal.items()), objects
+        init = facts_of(start)
+        return steps, init, facts_of(goal), objects
 
     def _report(self, name: str, result: Rehearsal) -> None:
         for r in result.steps:

@@ -26,7 +26,7 @@ from services.planner.actions import Action, Task, run_plan
 from services.planner.domain import Domain
 from services.planner.search import SearchLimitError, plan
 from services.planner.search_common import DEFAULT_MAX_STATES
-from services.planner.values import AGENT, Fact, State, Value, fact, fact_name, split_name
+from services.planner.values import AGENT, Fact, State, Value, fact, fact_name, facts_of, split_name
 
 CONTAINED, EXTENDED, DISCARDED = "contained", "extended", "discarded"
 
@@ -102,8 +102,9 @@ def _explain(
     ctx: _Context, belief: frozenset[Fact], observed: Mapping[str, Value], *, index: int
 ) -> tuple[frozenset[Fact], Explained] | None:
     """Explain the change from ``belief`` to ``observed``; the new belief, or None."""
-    wanted = _values(frozenset(fact(n, v) for n, v in observed.items()))
-    goal = frozenset(fact(n, v) for n, v in observed.items()) - belief
+    seen_facts = facts_of(observed)
+    wanted = _values(seen_facts)
+    goal = seen_facts - belief
     changed = [split_name(fact_name(f))[0] for f in sorted(goal)]
     before = _values(belief)
     discarded: list[str] = []
@@ -201,7 +202,7 @@ def learn(
         raise LearnError(str(exc)) from exc
     ctx = _Context(domain, found, search, max_states)
     start = domain.initial(found) | domain.planned(demonstration[0], found)
-    init = frozenset(fact(n, v) for n, v in start.items())
+    init = facts_of(start)
     belief, unchanged = init, 0
     steps: list[Action] = []
     explained: list[Explained] = []
@@ -209,7 +210,7 @@ def learn(
     exogenous: list[tuple[int, str]] = []
     for i in range(1, len(demonstration)):
         observed = domain.planned(demonstration[i], found)
-        facts = frozenset(fact(n, v) for n, v in observed.items())
+        facts = facts_of(observed)
         world = sorted(f for f in facts - belief if f not in made)
         if world:
             exogenous += [(i, f) for f in world]

@@ -10,7 +10,7 @@ one value per name, so a state is a frozenset of facts with exactly one fact per
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 
 Value = bool | int | float | str
 State = Mapping[str, Value]
@@ -52,13 +52,3 @@ def fact_name(item: Fact) -> str:
 def facts_of(state: State) -> frozenset[Fact]:
     """The facts of a state's values (measurable values included: they never match a goal)."""
     return frozenset(fact(name, value) for name, value in state.items())
-
-
-def objects_named(names: Iterable[str]) -> list[str]:
-    """The objects (not the agent) that ``names`` mention, in first-seen order."""
-    seen: dict[str, None] = {}
-    for name in names:
-        obj = split_name(name)[0]
-        if obj != AGENT:
-            seen.setdefault(obj, None)
-    return list(seen)

@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 from services.planner.actions import Action, run_plan
 from services.planner.domain import Domain
 from services.planner.learning import Learnt
-from services.planner.values import Fact, Value, fact, fact_name
+from services.planner.values import Fact, Value, fact, fact_name, facts_of
 from shared.messages import ComplexAction, Explanation, Link, MotorStep, PlanStep
 
 
@@ -45,7 +45,7 @@ def links(steps: Sequence[Action], init: frozenset[Fact]) -> list[Link]:
 
 def complex_action(name: str, learnt: Learnt, *, created_t: float) -> ComplexAction:
     """The stored form of a learnt complex action."""
-    init = frozenset(fact(n, v) for n, v in learnt.initial.items())
+    init = facts_of(learnt.initial)
     return ComplexAction(
         name=name,
         steps=[plan_step(a) for a in learnt.steps],
@@ -104,7 +104,7 @@ def check_complex(domain: Domain, action: ComplexAction, *, field: str) -> None:
     except (ValueError, KeyError) as exc:
         raise ValueError(f"{field}: {exc}") from exc
     start = domain.initial(objects) | domain.planned(action.initial, objects)
-    states = run_plan(frozenset(fact(n, v) for n, v in start.items()), steps)
+    states = run_plan(facts_of(start), steps)
     if states is None:
         raise ValueError(f"{field}.steps: a step's pre-conditions do not hold where it comes")
 
