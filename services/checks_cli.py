@@ -37,7 +37,7 @@ def _add_camera_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 
 def _run_camera_check(_args: argparse.Namespace) -> int:
-    from services.camera_check import run_sweep, summary  # noqa: PLC0415 - numpy, OpenCV
+    from services.camera_check import run_sweep, summary  # numpy, OpenCV
 
     print(json.dumps(summary(run_sweep()), indent=2))
     return 0
@@ -58,9 +58,9 @@ def _add_door_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _run_door_check(args: argparse.Namespace) -> int:
-    import tempfile  # noqa: PLC0415
+    import tempfile
 
-    from services.door_check import run_door, summary  # noqa: PLC0415 - numpy, OpenCV
+    from services.door_check import run_door, summary  # numpy, OpenCV
 
     runs = []
     with tempfile.TemporaryDirectory(prefix="door-check-") as tmp:
@@ -90,7 +90,7 @@ def _add_exec_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _run_exec_check(args: argparse.Namespace) -> int:
-    from services.exec_check import FAULTS, opened, run_exec, summary, table  # noqa: PLC0415
+    from services.exec_check import FAULTS, opened, run_exec, summary, table
 
     faults = list(FAULTS) if args.fault == "all" else args.fault.split(",")
     if any(f not in FAULTS for f in faults):

@@ -117,7 +117,7 @@ def _add_up(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _run_up(args: argparse.Namespace) -> int:
-    from services.supervisor import UpConfig, run_up  # noqa: PLC0415 - keeps --help fast
+    from services.supervisor import UpConfig, run_up  # keeps --help fast
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s up %(levelname)s %(message)s")
     cfg = UpConfig(
@@ -160,7 +160,7 @@ def _add_query(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def _run_query(args: argparse.Namespace) -> int:
-    from services.query import query  # noqa: PLC0415
+    from services.query import query
 
     try:
         outcome = query(
@@ -205,7 +205,7 @@ def _add_record(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
 
 
 def _run_record(args: argparse.Namespace) -> int:
-    from services.record import DEFAULT_KEYS, record, summary  # noqa: PLC0415
+    from services.record import DEFAULT_KEYS, record, summary
 
     stop = threading.Event()
     with stop_on_signals(stop):
@@ -217,7 +217,7 @@ def _run_record(args: argparse.Namespace) -> int:
 
 
 def _run_replay(args: argparse.Namespace) -> int:
-    from services.record import replay, summary  # noqa: PLC0415
+    from services.record import replay, summary
 
     stop = threading.Event()
     try:
@@ -252,7 +252,7 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _run_demo(args: argparse.Namespace) -> int:
-    from services.demo import DemoConfig, run_demo  # noqa: PLC0415 - keeps --help fast
+    from services.demo import DemoConfig, run_demo  # keeps --help fast
 
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(levelname)s %(message)s")
     try:

@@ -250,7 +250,7 @@ def run_up(
     sink = rerun_log.RerunSink.parse(cfg.rerun)
     recording = None
     if sink.kind == "serve":
-        import rerun as rr  # noqa: PLC0415 - only this sink needs rerun in the supervisor
+        import rerun as rr  # only this sink needs rerun in the supervisor
 
         recording = rr.RecordingStream(
             rerun_log.APPLICATION_ID, recording_id=rerun_log.recording_id(), make_default=False

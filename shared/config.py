@@ -107,7 +107,7 @@ def _build(cls: type[C], values: Mapping[str, Any], *, prefix: str) -> C:
         raise ConfigError(f"{prefix or cls.__name__}: {exc}") from exc
 
 
-def _convert(hint: Any, raw: Any, where: str) -> Any:  # noqa: PLR0911 - one branch per type kind
+def _convert(hint: Any, raw: Any, where: str) -> Any:  # one branch per type kind
     origin = typing.get_origin(hint)
     args = typing.get_args(hint)
     if dataclasses.is_dataclass(hint) and isinstance(hint, type):

@@ -73,7 +73,7 @@ def open_recording(sink: RerunSink | str, *, process: str) -> rr.RecordingStream
         sink = RerunSink.parse(sink)
     if sink.kind == "off":
         return None
-    import rerun as rr  # noqa: PLC0415 - lazy: rerun is optional for most processes
+    import rerun as rr  # lazy: rerun is optional for most processes
 
     stream = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(), make_default=False)
     if sink.kind == "save":
@@ -89,7 +89,7 @@ def open_recording(sink: RerunSink | str, *, process: str) -> rr.RecordingStream
 
 def serve(stream: rr.RecordingStream) -> str:
     """Serve ``stream`` over gRPC with the web viewer; return the URL others connect to."""
-    import rerun as rr  # noqa: PLC0415 - lazy: rerun is optional for most processes
+    import rerun as rr  # lazy: rerun is optional for most processes
 
     url: str = stream.serve_grpc()
     rr.serve_web_viewer(connect_to=url, open_browser=False)

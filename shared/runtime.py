@@ -201,7 +201,7 @@ class ServiceRuntime:
             return encode(handler(decode(payload, request_type), str(query.key_expr)))
         except RequestError:
             raise
-        except Exception as exc:  # noqa: BLE001 - nothing a client sends may stop the service
+        except Exception as exc:  # nothing a client sends may stop the service
             log.exception("%s: handler for %s failed", self.service, query.key_expr)
             raise RequestError(INTERNAL, f"{type(exc).__name__}: {exc}") from exc
 

@@ -37,7 +37,7 @@ def _split(text: str | None) -> list[str] | None:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from services.library.evaluate import evaluate, load_jsonl  # noqa: PLC0415 - fast --help
+    from services.library.evaluate import evaluate, load_jsonl  # fast --help
 
     try:
         samples = load_jsonl(args.data)

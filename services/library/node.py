@@ -95,7 +95,7 @@ def run(
 def _emitter(events: Publisher, rec: object | None) -> Callable[[LibraryEvent], None]:
     view = None
     if rec is not None:
-        from services.library.rerun_view import LibraryView  # noqa: PLC0415 - rerun is optional
+        from services.library.rerun_view import LibraryView  # rerun is optional
 
         view = LibraryView(rec)
 

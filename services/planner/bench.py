@@ -98,10 +98,10 @@ def _ours(search: str, spec: Spec, settings: Settings) -> dict[str, Any]:
 
 def _anchor(config: str, texts: tuple[str, str], settings: Settings) -> dict[str, Any]:
     # pyperplan is the anchor only: not a dependency of the planner.
-    from pyperplan.heuristics.lm_cut import LmCutHeuristic  # noqa: PLC0415
-    from pyperplan.heuristics.relaxation import hMaxHeuristic  # noqa: PLC0415
-    from pyperplan.planner import _ground, _parse  # noqa: PLC0415
-    from pyperplan.search import astar_search, breadth_first_search  # noqa: PLC0415
+    from pyperplan.heuristics.lm_cut import LmCutHeuristic
+    from pyperplan.heuristics.relaxation import hMaxHeuristic
+    from pyperplan.planner import _ground, _parse
+    from pyperplan.search import astar_search, breadth_first_search
 
     searches_by: dict[str, Callable[[Any], Any]] = {
         "pyperplan_bfs": breadth_first_search,
@@ -229,7 +229,7 @@ def _ratios(row: dict[str, Any], timeout_secs: float) -> None:
 
 
 def _library_specs() -> dict[str, Spec]:
-    from services.planner.library import ActionLibrary  # noqa: PLC0415
+    from services.planner.library import ActionLibrary
 
     library = ActionLibrary.load()
     return {

@@ -69,7 +69,7 @@ def _json_file(path: Path, flag: str) -> dict[str, Any]:
 
 def _task(args: argparse.Namespace) -> tuple[Domain, Task, dict[str, str], str]:
     """(domain, task, objects, name) from the flags."""
-    from services.planner.library import ActionLibrary  # noqa: PLC0415 - keeps --help fast
+    from services.planner.library import ActionLibrary  # keeps --help fast
 
     if (args.task is None) == (args.goal is None):
         raise _InputError("give either --task NAME or --goal FILE (with --state FILE)")
@@ -90,7 +90,7 @@ def _task(args: argparse.Namespace) -> tuple[Domain, Task, dict[str, str], str]:
 
 
 def _pddl(args: argparse.Namespace) -> int:
-    from services.planner.pddl import domain_pddl, problem_pddl  # noqa: PLC0415
+    from services.planner.pddl import domain_pddl, problem_pddl
 
     try:
         domain, task, objects, name = _task(args)
@@ -116,7 +116,7 @@ def _step(action: Action) -> dict[str, Any]:
 
 
 def _plan(args: argparse.Namespace) -> int:
-    from services.planner.search import SearchLimitError, plan  # noqa: PLC0415
+    from services.planner.search import SearchLimitError, plan
 
     try:
         _domain, task, objects, name = _task(args)

@@ -208,6 +208,6 @@ def _robot_runner(
 def _view(rec: Any) -> Any:
     if rec is None:
         return None
-    from services.planner.rerun_view import PlannerView  # noqa: PLC0415 - rerun is optional
+    from services.planner.rerun_view import PlannerView  # rerun is optional
 
     return PlannerView(rec)

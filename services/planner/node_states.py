@@ -71,7 +71,7 @@ class SnapshotLoop:
             started = time.monotonic()
             try:
                 self._tick(latest)
-            except Exception:  # noqa: BLE001 - a bad percept must not stop the loop
+            except Exception:  # a bad percept must not stop the loop
                 log.exception("state generator failed on a percept")
             done.wait(max(0.0, period - (time.monotonic() - started)))
 

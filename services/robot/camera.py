@@ -36,7 +36,7 @@ def encode_jpeg(image_bgr: Any, quality: int) -> bytes:
     Full-resolution chroma keeps the objects' colour edges where they are: 4:2:0 would smear
     them over two pixels and change the widths vision measures distances from.
     """
-    import cv2  # noqa: PLC0415 - optional on the robot laptop
+    import cv2  # optional on the robot laptop
 
     params = [
         cv2.IMWRITE_JPEG_QUALITY,
@@ -55,7 +55,7 @@ def simulated_frame(robot: Robot, cfg: CameraConfig, *, seq: int) -> CameraFrame
 
     ``t`` is the time the world was read (the capture time); rendering comes after it.
     """
-    from services.robot.sim_camera import render_camera  # noqa: PLC0415 - needs numpy
+    from services.robot.sim_camera import render_camera  # needs numpy
 
     view = robot.camera_world()
     t = time.time()

@@ -27,7 +27,7 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
 
 
 def _sim(args: argparse.Namespace) -> int:
-    from services.robot.simulator import serve_simulator  # noqa: PLC0415 - keeps --help fast
+    from services.robot.simulator import serve_simulator  # keeps --help fast
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s sim %(levelname)s %(message)s")
     stop = threading.Event()

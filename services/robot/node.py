@@ -172,7 +172,7 @@ def _publish_state(
     rec = open_recording(rerun, process="robot")
     view = None
     if rec is not None:
-        from services.robot.rerun_view import RobotView  # noqa: PLC0415 - rerun is optional
+        from services.robot.rerun_view import RobotView  # rerun is optional
 
         view = RobotView(rec)
     period = 1.0 / cfg.state_rate_hz
@@ -185,14 +185,14 @@ def _publish_state(
                 if robot is None
                 else state_message(robot.get_observation(), publisher.seq)
             )
-        except Exception:  # noqa: BLE001 - a driver fault must not stop the state stream
+        except Exception:  # a driver fault must not stop the state stream
             log.exception("reading the robot failed")
             message = disconnected_state(publisher.seq)
         try:
             publisher.put(message)
             if view is not None:
                 view.log(message)
-        except Exception:  # noqa: BLE001 - nor may a publishing or logging fault
+        except Exception:  # nor may a publishing or logging fault
             log.exception("publishing robot/state failed")
         # After a stall, start a new schedule instead of bursting to catch up.
         next_t = max(next_t + period, time.monotonic())
@@ -222,7 +222,7 @@ def _publish_camera(
             frame = None if robot is None else simulated_frame(robot, cfg.camera, seq=publisher.seq)
             if frame is not None:
                 publisher.put(frame)
-        except Exception:  # noqa: BLE001 - a rendering fault must not stop the service
+        except Exception:  # a rendering fault must not stop the service
             log.exception("publishing robot/camera failed")
         next_t = max(next_t + period, time.monotonic())
         halt.wait(max(0.0, next_t - time.monotonic()))

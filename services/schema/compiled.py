@@ -35,7 +35,7 @@ def _function_text(n_joints: int, body: list[str], outputs: Sequence[Expr]) -> s
 
 def _build(text: str, namespace: dict[str, Any]) -> GeneratedFn:
     scope: dict[str, Any] = dict(namespace)
-    exec(compile(text, "<schema-chain>", "exec"), scope)  # noqa: S102 - text generated from numbers
+    exec(compile(text, "<schema-chain>", "exec"), scope)  # text generated from numbers
     fn: GeneratedFn = scope["generated"]
     return fn
 

@@ -94,7 +94,7 @@ class Follower:
             if command is not None:
                 try:
                     self._send(command.joints_rad)
-                except Exception as exc:  # noqa: BLE001 - an absent robot must not stop following
+                except Exception as exc:  # an absent robot must not stop following
                     self.failed_sends += 1
                     # Say it once, then every 100th time: a robot that is away stays away a while.
                     if self.failed_sends % 100 == 1:

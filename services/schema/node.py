@@ -94,7 +94,7 @@ def _arm_sender(session: zenoh.Session) -> Callable[[tuple[float, ...]], None]:
 def _view(rec: Any, description: Any) -> Callable[[Sequence[float], IkResult], None] | None:
     if rec is None:
         return None
-    from services.schema.rerun_view import SchemaView  # noqa: PLC0415 - rerun is optional
+    from services.schema.rerun_view import SchemaView  # rerun is optional
 
     view = SchemaView(rec, description)
     return lambda target, result: view.log_solution(target, result.joints_rad)

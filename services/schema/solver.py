@@ -182,7 +182,7 @@ def _iterate_position(
     tol2 = cfg.position_tolerance_m**2
     consts, polish = fused_constants(cfg), fused_constants(cfg, polish=True)
     best_q, best, stall, it = q, math.inf, 0, 0
-    for it in range(cfg.max_iterations + 1):  # noqa: B007 - `it` is returned
+    for it in range(cfg.max_iterations + 1):  # `it` is returned
         e2, following = fused(q, tx, ty, tz, consts if it >= cfg.min_iterations else polish)
         stall = 0 if e2 < 0.98 * best else stall + 1
         if e2 < best or (e2 <= tol2 and it <= cfg.min_iterations):
@@ -256,7 +256,7 @@ def _iterate_pose(
     evaluate = description.compiled.full_jacobian
     w2 = cfg.orientation_weight_m_per_rad**2
     best_q, best, best_errors, stall, it = q, math.inf, (math.inf, math.inf), 0, 0
-    for it in range(cfg.max_iterations + 1):  # noqa: B007 - `it` is returned
+    for it in range(cfg.max_iterations + 1):  # `it` is returned
         jac, error, pos_err, angle = _pose_task(goal, evaluate(q), len(q), cfg=cfg)
         cost = pos_err * pos_err + w2 * angle * angle
         stall = 0 if cost < 0.98 * best else stall + 1

@@ -9,7 +9,7 @@ limits [-pi, pi]. Prismatic, planar, floating joints and mimic joints are refuse
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET  # noqa: N817 - the conventional alias
+import xml.etree.ElementTree as ET  # the conventional alias
 
 import numpy as np
 

@@ -51,14 +51,14 @@ def _config(ranges: Path | None) -> VisionConfig:
     cfg = VisionConfig()
     if ranges is None:
         return cfg
-    from services.vision.calibrate import apply_ranges, load_ranges  # noqa: PLC0415
+    from services.vision.calibrate import apply_ranges, load_ranges
 
     return apply_ranges(cfg, load_ranges(ranges))
 
 
 def _track(args: argparse.Namespace) -> int:
-    from services.vision.pipeline import track  # noqa: PLC0415 - keeps `imitate --help` fast
-    from services.vision.sources import SourceError  # noqa: PLC0415
+    from services.vision.pipeline import track  # keeps `imitate --help` fast
+    from services.vision.sources import SourceError
 
     source: str | int = int(args.source) if args.source.isdigit() else args.source
     try:
@@ -71,7 +71,7 @@ def _track(args: argparse.Namespace) -> int:
 
 
 def _calibrate(args: argparse.Namespace) -> int:
-    from services.vision.calibrate import calibrate_files  # noqa: PLC0415
+    from services.vision.calibrate import calibrate_files
 
     try:
         result = calibrate_files(args.frame, args.positions)
@@ -87,9 +87,9 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
-    from services.vision.letters import write_letter  # noqa: PLC0415
-    from services.vision.media import render_video  # noqa: PLC0415
-    from services.vision.render import RenderConfig  # noqa: PLC0415
+    from services.vision.letters import write_letter
+    from services.vision.media import render_video
+    from services.vision.render import RenderConfig
 
     try:
         path = tuple(map(tuple, write_letter(args.letter, writer=args.writer)))
@@ -104,8 +104,8 @@ def _render(args: argparse.Namespace) -> int:
 
 
 def _render_door(args: argparse.Namespace) -> int:
-    from services.vision.door import DoorConfig  # noqa: PLC0415 - keeps `imitate --help` fast
-    from services.vision.media import render_door_video  # noqa: PLC0415
+    from services.vision.door import DoorConfig  # keeps `imitate --help` fast
+    from services.vision.media import render_door_video
 
     fourcc = "MJPG" if args.out.suffix == ".avi" else "mp4v"
     truth = render_door_video(args.out, DoorConfig(seed=args.seed), fourcc=fourcc)

@@ -113,7 +113,7 @@ def _loop(  # noqa: PLR0917 - the thread's positional arguments
     rec = open_recording(rerun, process="vision")
     view = None
     if rec is not None:
-        from services.vision.rerun_view import VisionView  # noqa: PLC0415 - rerun is optional
+        from services.vision.rerun_view import VisionView  # rerun is optional
 
         view = VisionView(rec, image_every=cfg.rerun_image_every)
     state = new_state(vision_cfg)
@@ -139,7 +139,7 @@ def _loop(  # noqa: PLR0917 - the thread's positional arguments
             log.info("%s ended after %d frames; watching %s", cfg.source, count, cfg.then_source)
             cfg = replace(cfg, source=cfg.then_source, then_source="")
             key, state = zenoh_key(cfg.source), new_state(vision_cfg)
-        except Exception as exc:  # noqa: BLE001 - a broken source must not take the service down
+        except Exception as exc:  # a broken source must not take the service down
             log.warning("the frame source failed (%s); reopening in %.1f s", exc, delay_secs)
             stop.wait(delay_secs)
             delay_secs = min(2 * delay_secs, 10.0)
@@ -210,7 +210,7 @@ def _one_frame(
         publish(result.messages(), publishers)
         if view is not None:
             view.log(image, result)
-    except Exception:  # noqa: BLE001 - one bad frame must not stop the percept
+    except Exception:  # one bad frame must not stop the percept
         log.exception("frame at %.3f failed; going on with the next", t_secs)
 
 

@@ -102,9 +102,7 @@ def at_edge(blob: Blob, frame_size: tuple[int, int]) -> bool:
     return blob.u_px - half_w <= 0.0 or blob.u_px + half_w >= frame_size[0] - 1
 
 
-def _depth_m(  # noqa: PLR0917 - keyword-only past the blob and its coordinate
-    blob: Blob, x_n: float, *, fx: float, cu: float, width_m: float, shape: str
-) -> float:
+def _depth_m(blob: Blob, x_n: float, *, fx: float, cu: float, width_m: float, shape: str) -> float:
     """Depth along the optical axis of an object of real width ``width_m``, metres."""
     if shape != "round":
         return fx * width_m / blob.width_px

@@ -186,7 +186,7 @@ def test_concurrent_learns_and_classifies_lose_nothing(letters5):
             for s in chunk:
                 lib.learn(s.points, s.label)
                 lib.classify(s.points)
-        except BaseException as exc:  # noqa: BLE001 - reported by the main thread
+        except BaseException as exc:  # reported by the main thread
             errors.append(exc)
 
     threads = [threading.Thread(target=worker, args=(letters5[k::4],)) for k in range(4)]

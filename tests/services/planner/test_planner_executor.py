@@ -159,7 +159,7 @@ def _run(body: FakeBody, **cfg: object) -> tuple[object, list[tuple[str, str]]]:
 
 
 def _task_plan(library: object, name: str) -> list[Action]:
-    from services.planner.values import fact  # noqa: PLC0415
+    from services.planner.values import fact
 
     lib = library  # an ActionLibrary
     task = lib.tasks[name]  # type: ignore[attr-defined]
