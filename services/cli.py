@@ -189,18 +189,31 @@ def _run_query(args: argparse.Namespace) -> int:
 def _add_record(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     rec = sub.add_parser("record", help="keep a demonstration: publications to a JSON-lines file")
     rec.add_argument("file", type=Path, help="the recording to write (JSON lines)")
-    rec.add_argument("--key", action="append", help="key expression, repeatable "
-                     "(default percept/**, robot/state, library/events)")  # fmt: skip
+    rec.add_argument(
+        "--key",
+        action="append",
+        help="key expression, repeatable (default percept/**, robot/state, library/events)",
+    )
     rec.add_argument("--duration-secs", type=float, help="stop after this long (default: Ctrl-C)")
     rec.add_argument("--max-lines", type=int, help="stop after this many publications")
-    rec.add_argument("--connect", "-e", action="append", metavar="ENDPOINT",
-                     help=f"router (default {DEFAULT_ROUTER})")  # fmt: skip
+    rec.add_argument(
+        "--connect",
+        "-e",
+        action="append",
+        metavar="ENDPOINT",
+        help=f"router (default {DEFAULT_ROUTER})",
+    )
     rec.set_defaults(func=_run_record)
     play = sub.add_parser("replay", help="play a recorded demonstration back on its keys")
     play.add_argument("file", type=Path, help="a recording from `imitate record`")
     play.add_argument("--speed", type=float, default=1.0, help="time scale (2 = twice as fast)")
-    play.add_argument("--connect", "-e", action="append", metavar="ENDPOINT",
-                      help=f"router (default {DEFAULT_ROUTER})")  # fmt: skip
+    play.add_argument(
+        "--connect",
+        "-e",
+        action="append",
+        metavar="ENDPOINT",
+        help=f"router (default {DEFAULT_ROUTER})",
+    )
     play.set_defaults(func=_run_replay)
 
 
@@ -209,9 +222,14 @@ def _run_record(args: argparse.Namespace) -> int:
 
     stop = threading.Event()
     with stop_on_signals(stop):
-        stats = record(args.file, connect=args.connect or [DEFAULT_ROUTER],
-                       key_exprs=args.key or DEFAULT_KEYS, stop=stop,
-                       duration_secs=args.duration_secs, max_lines=args.max_lines)  # fmt: skip
+        stats = record(
+            args.file,
+            connect=args.connect or [DEFAULT_ROUTER],
+            key_exprs=args.key or DEFAULT_KEYS,
+            stop=stop,
+            duration_secs=args.duration_secs,
+            max_lines=args.max_lines,
+        )
     print(summary(stats, "recorded"))
     return 0
 
@@ -222,8 +240,9 @@ def _run_replay(args: argparse.Namespace) -> int:
     stop = threading.Event()
     try:
         with stop_on_signals(stop):
-            stats = replay(args.file, connect=args.connect or [DEFAULT_ROUTER], speed=args.speed,
-                           stop=stop)  # fmt: skip
+            stats = replay(
+                args.file, connect=args.connect or [DEFAULT_ROUTER], speed=args.speed, stop=stop
+            )
     except (OSError, ValueError) as exc:
         print(f"imitate replay: {exc}", file=sys.stderr)
         return 1
@@ -256,14 +275,20 @@ def _run_demo(args: argparse.Namespace) -> int:
 
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(levelname)s %(message)s")
     try:
-        cfg = DemoConfig(rerun=str(args.rerun), letter=args.letter, data_dir=args.data_dir,
-                         ik_trials=args.ik_trials)  # fmt: skip
+        cfg = DemoConfig(
+            rerun=str(args.rerun),
+            letter=args.letter,
+            data_dir=args.data_dir,
+            ik_trials=args.ik_trials,
+        )
     except ValueError as exc:
         print(f"imitate demo: {exc}", file=sys.stderr)
         return 2
     summary = run_demo(cfg)
-    print("demo: " + ("all stages ran" if not summary.failures else
-                      f"{len(summary.failures)} stage(s) failed"))  # fmt: skip
+    print(
+        "demo: "
+        + ("all stages ran" if not summary.failures else f"{len(summary.failures)} stage(s) failed")
+    )
     return 1 if summary.failures else 0
 
 

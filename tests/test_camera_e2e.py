@@ -136,10 +136,19 @@ def test_malformed_camera_payloads_are_skipped(client, vision):
             b"",
             b"not json",
             b'{"t": 1.0, "seq": 0}',
-            msgspec.json.encode({"t": 1.0, "seq": 0, "width_px": 8, "height_px": 8,
-                                 "encoding": "jpeg", "image": "aGVsbG8=",
-                                 "camera_xyz_m": [0, 0, 0], "horizontal_fov_rad": 1.0}),
-        ]  # fmt: skip
+            msgspec.json.encode(
+                {
+                    "t": 1.0,
+                    "seq": 0,
+                    "width_px": 8,
+                    "height_px": 8,
+                    "encoding": "jpeg",
+                    "image": "aGVsbG8=",
+                    "camera_xyz_m": [0, 0, 0],
+                    "horizontal_fov_rad": 1.0,
+                }
+            ),
+        ]
         for i, payload in enumerate(bad, start=1):
             publisher.put(payload)
             # Each one is taken and refused before the next is sent (the newest would win).

@@ -19,10 +19,22 @@ REPO = Path(__file__).resolve().parents[1]
 def test_demo_runs_every_stage_and_writes_one_recording(tmp_path):
     record = tmp_path / "rec"
     result = subprocess.run(
-        [sys.executable, "-m", "services.cli", "demo", "--rerun", f"save:{record}",
-         "--ik-trials", "30"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=560, check=False,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "services.cli",
+            "demo",
+            "--rerun",
+            f"save:{record}",
+            "--ik-trials",
+            "30",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=560,
+        check=False,
+    )
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
     assert "demo: all stages ran" in out

@@ -61,12 +61,34 @@ def test_exec_check_flags_reach_the_command():
 #: What the planner may use: keys a real robot's stack has too (its state and commands, the
 #: body schema, vision's percepts, its own actions and health). Nothing of the simulator.
 REAL_ROBOT_KEYS = {
-    "ROBOT_STATE", "ROBOT_CAMERA", "ROBOT_CMD_ARM", "ROBOT_CMD_GRIPPER", "ROBOT_CMD_BASE",
-    "ROBOT_CMD_STOP", "SCHEMA_FK", "SCHEMA_IK", "SCHEMA_PATH", "SCHEMA_INFO", "PERCEPT_MARKERS",
-    "PERCEPT_DEMONSTRATOR", "PERCEPT_TARGET", "PERCEPT_OBJECTS", "PERCEPT_STATE", "PERCEPT_ALL",
-    "ACTIONS_PLAN", "ACTIONS_LEARN", "ACTIONS_EXECUTE", "ACTIONS_STATUS", "ACTIONS_COMPLEX",
-    "ACTIONS_EXPORT", "ACTIONS_IMPORT", "actions_complex", "HEALTH_PREFIX", "HEALTH_ALL", "health",
-}  # fmt: skip
+    "ROBOT_STATE",
+    "ROBOT_CAMERA",
+    "ROBOT_CMD_ARM",
+    "ROBOT_CMD_GRIPPER",
+    "ROBOT_CMD_BASE",
+    "ROBOT_CMD_STOP",
+    "SCHEMA_FK",
+    "SCHEMA_IK",
+    "SCHEMA_PATH",
+    "SCHEMA_INFO",
+    "PERCEPT_MARKERS",
+    "PERCEPT_DEMONSTRATOR",
+    "PERCEPT_TARGET",
+    "PERCEPT_OBJECTS",
+    "PERCEPT_STATE",
+    "PERCEPT_ALL",
+    "ACTIONS_PLAN",
+    "ACTIONS_LEARN",
+    "ACTIONS_EXECUTE",
+    "ACTIONS_STATUS",
+    "ACTIONS_COMPLEX",
+    "ACTIONS_EXPORT",
+    "ACTIONS_IMPORT",
+    "actions_complex",
+    "HEALTH_PREFIX",
+    "HEALTH_ALL",
+    "health",
+}
 SIMULATOR_WORDS = ("SimTruth", "camera_world", "sim_world", "door_angle_rad()", "truth")
 
 

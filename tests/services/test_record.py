@@ -29,10 +29,16 @@ def test_record_then_replay_gives_the_same_publications_in_order(
     stats: list = []
     recorder = threading.Thread(
         target=lambda: stats.append(
-            record(path, connect=[router_endpoint], key_exprs=["percept/**"], stop=stop,
-                   duration_secs=30, max_lines=20)
+            record(
+                path,
+                connect=[router_endpoint],
+                key_exprs=["percept/**"],
+                stop=stop,
+                duration_secs=30,
+                max_lines=20,
+            )
         )
-    )  # fmt: skip
+    )
     recorder.start()
     publisher = new_client().declare_publisher(keys.PERCEPT_TARGET)
     assert wait_for_match(publisher)

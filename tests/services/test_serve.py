@@ -19,10 +19,22 @@ REPO = Path(__file__).resolve().parents[2]
 @pytest.mark.parametrize("name", available_services())
 def test_serve_answers_health_and_stops_on_sigterm(name, router_endpoint, client):
     process = subprocess.Popen(
-        [sys.executable, "-m", "services.cli", "serve", name, "--connect", router_endpoint,
-         "--log-level", "INFO"],
-        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "services.cli",
+            "serve",
+            name,
+            "--connect",
+            router_endpoint,
+            "--log-level",
+            "INFO",
+        ],
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert name in wait_for_tokens(client, [name], within_secs=60)
         assert ask(client, f"health/{name}")["pid"] == process.pid
@@ -46,10 +58,23 @@ def test_serve_answers_health_and_stops_on_sigterm(name, router_endpoint, client
 def test_serve_refuses_a_bad_setting_with_its_name(router_endpoint):
     name = available_services()[0]
     result = subprocess.run(
-        [sys.executable, "-m", "services.cli", "serve", name, "--connect", router_endpoint,
-         "--cfg", "no_such_setting:1"],
-        cwd=REPO, capture_output=True, text=True, timeout=60, check=False,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "services.cli",
+            "serve",
+            name,
+            "--connect",
+            router_endpoint,
+            "--cfg",
+            "no_such_setting:1",
+        ],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
     assert result.returncode == 2
     assert "no_such_setting" in result.stderr
 
@@ -57,8 +82,12 @@ def test_serve_refuses_a_bad_setting_with_its_name(router_endpoint):
 def test_serve_lists_the_services_for_an_unknown_name():
     result = subprocess.run(
         [sys.executable, "-m", "services.cli", "serve", "teleporter"],
-        cwd=REPO, capture_output=True, text=True, timeout=60, check=False,
-    )  # fmt: skip
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
     assert result.returncode == 2
     assert "teleporter" in result.stderr
     assert available_services()[0] in result.stderr

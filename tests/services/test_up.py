@@ -172,10 +172,26 @@ def test_a_service_that_refuses_its_settings_stops_the_stack(tmp_path):
         pytest.skip("needs the schema service")
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     result = subprocess.run(
-        [sys.executable, "-m", "services.cli", "up", "--listen", endpoint, "--services", "schema",
-         "--arm", str(tmp_path / "no_such_arm.toml"), "--data-dir", str(tmp_path)],
-        cwd=REPO, capture_output=True, text=True, timeout=120, check=False,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "services.cli",
+            "up",
+            "--listen",
+            endpoint,
+            "--services",
+            "schema",
+            "--arm",
+            str(tmp_path / "no_such_arm.toml"),
+            "--data-dir",
+            str(tmp_path),
+        ],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert result.returncode == 1
     assert "no_such_arm.toml" in result.stderr
     assert "schema refused its settings" in result.stderr

@@ -41,7 +41,11 @@ with stop_on_signals(stop):
 def test_a_signal_taken_by_another_thread_still_stops_the_main_thread():
     # A plain stop.wait() here sleeps until something else wakes the main thread: never.
     result = subprocess.run(
-        [sys.executable, "-c", WAITER], cwd=REPO, capture_output=True, text=True, timeout=20,
+        [sys.executable, "-c", WAITER],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=20,
         check=False,
-    )  # fmt: skip
+    )
     assert (result.returncode, result.stdout.strip()) == (0, "stopped"), result.stderr

@@ -35,8 +35,13 @@ def test_plan_open_door_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["actions", "plan", "--task", "open_door", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert [s["action"] for s in out["steps"]] == [
-        "Search", "Approach", "Reach", "Grab", "Carry", "Leave"
-    ]  # fmt: skip
+        "Search",
+        "Approach",
+        "Reach",
+        "Grab",
+        "Carry",
+        "Leave",
+    ]
     assert out["steps"][3]["post"]["agent.gripper"] == "closed"
 
 

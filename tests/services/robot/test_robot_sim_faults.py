@@ -103,8 +103,9 @@ def test_the_first_grasp_of_each_object_does_not_hold_and_later_ones_do(caplog):
 
 
 def test_the_simulated_gripper_closes_on_the_first_grasp_but_holds_nothing():
-    cfg = SimConfig(arm_power_settle_secs=0.0, world=WorldConfig(faults=FaultConfig(
-        first_grab_slips=True)))  # fmt: skip
+    cfg = SimConfig(
+        arm_power_settle_secs=0.0, world=WorldConfig(faults=FaultConfig(first_grab_slips=True))
+    )
     s = Script(cfg)
     s.open()
     s.send(Cmd.ARM_POWER, 1)
@@ -235,8 +236,9 @@ def test_a_locked_door_never_turns_and_the_pulled_handle_slips_out(caplog):
 
 def test_faults_are_set_by_cfg_flags_environment_and_toml(tmp_path):
     key = "robot.sim.world.faults"
-    cfg = load_config(RobotServiceConfig, overrides={f"{key}.first_grab_slips": "true",
-                                                     f"{key}.hide_secs": "1.5"})  # fmt: skip
+    cfg = load_config(
+        RobotServiceConfig, overrides={f"{key}.first_grab_slips": "true", f"{key}.hide_secs": "1.5"}
+    )
     faults = cfg.robot.sim.world.faults
     assert faults.first_grab_slips and faults.hide_secs == 1.5 and not faults.door_locked
     env = {"IMITATE_ROBOT_ROBOT__SIM__WORLD__FAULTS__DOOR_LOCKED": "1"}

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import threading
+import time
 
+import pytest
 import serial
 
 from services.robot.arcos import Cmd, command
@@ -64,5 +66,21 @@ def test_serve_simulator_runs_until_its_stop_event():
     assert not thread.is_alive()
 
 
-def test_serve_simulator_stops_after_its_duration():
-    serve_simulator(port=0, duration_secs=0.05)
+def test_serve_simulator_serves_for_its_duration_then_closes_its_port():
+    probes: list[tuple[str, threading.Thread]] = []
+    echoes: list[SyncReply] = []
+
+    def probe(url: str) -> None:  # a client while the server runs, from another thread
+        thread = threading.Thread(target=lambda: echoes.append(sync0_echo(url)))
+        thread.start()
+        probes.append((url, thread))
+
+    start = time.monotonic()
+    serve_simulator(port=0, duration_secs=0.5, on_ready=probe)
+    elapsed = time.monotonic() - start
+    url, thread = probes[0]
+    thread.join(5.0)
+    assert echoes == [SyncReply(0)]
+    assert 0.45 <= elapsed < 5.0
+    with pytest.raises(serial.SerialException):
+        serial.serial_for_url(url, timeout=0.2)

@@ -75,9 +75,24 @@ COMMANDS: dict[str, tuple[Callable[[], bytes], DecodedCommand]] = {
 }
 
 SIP = Sip(
-    0x33, 1000, 32700, 1024, 100, 120, 125, 0, 1024, 0x0001, 0,
-    (SonarReading(0, 1000), SonarReading(3, 2000)), 0x11, 1, 128, 0xFF, 0,
-)  # fmt: skip
+    0x33,
+    1000,
+    32700,
+    1024,
+    100,
+    120,
+    125,
+    0,
+    1024,
+    0x0001,
+    0,
+    (SonarReading(0, 1000), SonarReading(3, 2000)),
+    0x11,
+    1,
+    128,
+    0xFF,
+    0,
+)
 ARM_INFO_JOINT = JointInfo(speed=30, home=127, min=0, center=127, max=255, ticks_per_90=127)
 REPLIES = {
     "SYNC2 reply": SyncReply(2, "MyP2DX", "Pioneer", "p2dx"),
