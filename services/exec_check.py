@@ -42,7 +42,7 @@ from shared.runtime import wait_for_services
 from shared.session import ZenohConfig, client_config, open_session, router_config
 
 FAULTS = ("none", "first_grab_slips", "move_handle_after_approach", "hide_object", "door_locked")
-#: The door counts as open from this true angle on (the issue's bound).
+#: The door counts as open from this true angle on (what the demo and the checks require).
 OPEN_RAD = math.radians(60)
 HANDLE = "fridge_handle"
 SERVICES = ["robot", "schema", "vision", "planner"]
@@ -231,7 +231,7 @@ def _execute(
 
 
 def opened(run: ExecRun) -> bool:
-    """The outcome the issue asks for: the door open (true angle) or, locked, a safe stop."""
+    """The outcome an execution must reach: the door open (true angle) or, locked, a safe stop."""
     if run.fault == "door_locked":
         return not run.success and run.stopped and bool(run.reason)
     return run.success and run.door_angle_rad >= OPEN_RAD

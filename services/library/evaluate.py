@@ -238,7 +238,7 @@ def _online(samples: Sequence[Sample], cfg: LibraryConfig, *, seed: int) -> dict
     return out
 
 
-def evaluate(  # noqa: PLR0917 - positional order fixed by the issue and the CLI
+def evaluate(  # noqa: PLR0917 - the order of `imitate library eval`'s options
     samples: Sequence[Sample],
     protocol: str = "split",
     classes: Sequence[str] | None = None,

@@ -2,7 +2,7 @@
 
 ``FrameResult.messages()`` gives the payloads of ``percept/markers``, ``percept/demonstrator``,
 ``percept/target`` and ``percept/objects`` (each with ``t`` and ``seq``); their fields are a
-superset of the lead's ``shared.messages.percept`` structs, whose decoders ignore the extras.
+superset of the contract's ``shared.messages.percept`` structs, whose decoders ignore the extras.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The issue's accuracy targets on the real data sets (README "Results").
+"""The accuracy targets on the real data sets (README "Results").
 
 The Table 2 set-ups take about a second and always run; the full chartraj, dollar1 LOWO and
 open-set runs take about a minute each and are marked slow (``pytest --slow``).
