@@ -133,7 +133,9 @@ class StateGenerator:
         }
         self._compiled = self._expand()
         self.history: deque[dict[str, Value]] = deque(maxlen=history)
-        self._first_seen: dict[str, Vec3] = {}
+        # Per object: where its moves by a hand are counted from, and where it was last.
+        self._origin: dict[str, Vec3] = {}
+        self._last: dict[str, Vec3] = {}
 
     def _expand(self) -> list[tuple[str, bool, ast.expr]]:
         out: list[tuple[str, bool, ast.expr]] = []
@@ -177,7 +179,8 @@ class StateGenerator:
     def reset(self) -> None:
         """Forget the history and where objects were first seen."""
         self.history.clear()
-        self._first_seen.clear()
+        self._origin.clear()
+        self._last.clear()
 
     def measure(self, reading: Reading) -> dict[str, Value]:
         """The measured values of one reading (see ``rules.toml``)."""
@@ -200,11 +203,14 @@ class StateGenerator:
                 # Held and out of view, or seen implausibly far from the closed hand (a blob cut
                 # by the image's edge): it is where the hand is (proprioception).
                 p = reading.hand_m
+            elif p is None:
+                # Out of view and in no hand: it stays where it was last (a door left open
+                # behind the camera's edge is still open, and the hand that let go is away).
+                p = self._last.get(name)
             if p is None:
                 continue
             _put_xyz(now, name, p)
-            first = self._first_seen.setdefault(name, p)
-            now[f"{name}.moved_m"] = math.dist(first, p)
+            now[f"{name}.moved_m"] = self._moved_by_hand_m(name, p)
             for key, value in (
                 (f"{name}.range_m", _dist(p, reading.base_m)),
                 (f"{name}.distance_m", _dist(p, reading.hand_m)),
@@ -218,6 +224,23 @@ class StateGenerator:
                     now[f"{name}.apart_m"] = math.dist(moved, hand_moved)
         return now
 
+    def _moved_by_hand_m(self, name: str, p: Vec3) -> float:
+        """How far ``name`` has moved from its origin, counting only moves with a hand at it.
+
+        A move while no hand was at the object (in the last snapshot) is the world's: the
+        fridge pushed aside, a percept's error shrinking as the robot drives nearer, an object
+        seen elsewhere after it was hidden. The origin moves with it, so that such a move
+        opens no door and carries no cylinder; what a hand moves stays counted after it lets go.
+        """
+        origin = self._origin.setdefault(name, p)
+        last = self._last.get(name)
+        if last is not None and not (self.history and self.history[-1].get(f"{name}.at_hand")):
+            dx, dy, dz = p[0] - last[0], p[1] - last[1], p[2] - last[2]
+            origin = (origin[0] + dx, origin[1] + dy, origin[2] + dz)
+            self._origin[name] = origin
+        self._last[name] = p
+        return math.dist(origin, p)
+
     def _in_hand(self, name: str, seen_m: Vec3 | None, reading: Reading) -> bool:
         """Whether ``name`` is to be taken where the hand is rather than where it is seen.
 
@@ -227,6 +250,8 @@ class StateGenerator:
         """
         if not self.history or self.history[-1].get(f"{name}.held") is not True:
             return False
+        if reading.gripper_closed is False:
+            return False  # an open gripper holds nothing, whatever it held a moment ago
         if seen_m is None:
             return reading.hand_m is not None
         trust = self.rules.params.get("held_trust_m", math.inf)

@@ -265,3 +265,47 @@ def test_a_held_object_seen_far_from_the_closed_hand_is_in_the_hand():
         if t == 0.2:
             assert snap["fridge_handle.held"] is True and snap["fridge_handle.distance_m"] == 0.0
     assert snap["fridge_handle.held"] is False
+
+
+def _robot_reading(t, handle, hand, *, closed, visible=True):
+    return Reading(
+        t,
+        (ObjectReading("fridge_handle", visible, handle if visible else None),),
+        hand_m=hand,
+        base_m=(0.56, 0.0, 0.3),
+        reach_m=0.48,
+        gripper_closed=closed,
+    )
+
+
+def test_a_fridge_moved_with_no_hand_at_it_opens_no_door():
+    gen = StateGenerator(RULES, DOMAIN.machines, OBJECTS)
+    away = (0.8, 0.0, 0.3)
+    shut = handle_at(0.0)
+    aside = (shut[0], shut[1] - 0.14, shut[2])  # the whole fridge pushed 14 cm sideways
+    snaps = [gen.update(_robot_reading(0.1 * i, shut, away, closed=False)) for i in range(3)]
+    snaps += [
+        gen.update(_robot_reading(0.3 + 0.1 * i, aside, away, closed=False)) for i in range(3)
+    ]
+    assert snaps[-1]["fridge_handle.door"] == "shut"
+    assert snaps[-1]["fridge_handle.door_angle_rad"] == pytest.approx(0.0, abs=1e-9)
+    # Pulled open by 60 degrees from where it now is: that much, not the push's 27 on top.
+    t = 0.6
+    for k in range(7):
+        h = handle_at(math.radians(10 * k))
+        h = (h[0], h[1] - 0.14, h[2])
+        snap = gen.update(_robot_reading(t, h, h, closed=True))
+        t += 0.1
+    assert snap["fridge_handle.door_angle_rad"] == pytest.approx(math.radians(60), abs=1e-6)
+
+
+def test_a_door_let_go_out_of_view_stays_open_and_the_hand_away():
+    gen = StateGenerator(RULES, DOMAIN.machines, OBJECTS)
+    readings = robot_opens_the_door()
+    last = readings[-1]
+    # The camera lost the opened handle as the arm went home with the gripper open.
+    readings[-1] = _robot_reading(last.t_secs, None, last.hand_m, closed=False, visible=False)
+    snap = [gen.update(r) for r in readings][-1]
+    assert snap["fridge_handle.visible"] is False
+    assert snap["fridge_handle.door"] == "open"
+    assert snap["fridge_handle.held"] is False and snap["fridge_handle.at_hand"] is False
