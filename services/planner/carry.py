@@ -1,11 +1,13 @@
 """Carry: the hand follows a path with the object in it; for a door, its arc about the hinge.
 
-The door's arc is fixed in the world (odometry frame) when the pull starts: the hinge is
+A door's arc is in the world (odometry frame): before the pull the hinge is assumed
 ``door_width_m`` (the machine's parameter) from the handle, to the configured side, in the
-door's plane taken as across the robot's heading, and the door opens towards the robot. The
-handle comes nearer as it swings, nearer than the arm can fold, so the base backs away
-whenever the next point is too near, while the arm keeps the hand where it is (re-solved as the
-base moves): the door is pulled by the arm and walked open by the base.
+door's plane taken as across the robot's heading, and the door opens towards the robot; on the
+way it is refitted to where the handle is seen (``door_arc.py``), and each step turns the
+handle on from where it is about the hinge as now estimated. The handle comes nearer as it
+swings, nearer than the arm can fold, so the base backs away whenever the next point is too
+near, while the arm keeps the hand where it is (re-solved as the base moves): the door is
+pulled by the arm and walked open by the base.
 """
 
 from __future__ import annotations
@@ -16,69 +18,120 @@ from collections.abc import Sequence
 
 from services.planner.actions import Action
 from services.planner.body import Seen, Vec3
+from services.planner.door_arc import (
+    angle_about,
+    assumed_hinge_xy_m,
+    fit_hinge_xy_m,
+    on_arc_xy_m,
+    opening_sense,
+)
 from services.planner.motor import Motor, object_at
 
 log = logging.getLogger(__name__)
-
-
-def door_arc_m(
-    handle_m: Vec3,
-    *,
-    width_m: float,
-    opened_rad: float,
-    to_rad: float,
-    hinge_side: str,
-    points: int,
-) -> list[Vec3]:
-    """Waypoints of a handle pulled open about its hinge, arm base frame.
-
-    Args:
-        handle_m: where the handle is now, metres, arm base frame (x forward, y left, z up).
-        width_m: hinge to handle.
-        opened_rad: how far the door is open now.
-        to_rad: how far to open it.
-        hinge_side: ``right`` or ``left`` of the handle, as seen from the robot.
-        points: waypoints after the start.
-
-    Returns:
-        (points, 3) positions, metres.
-    """
-    # Shut, the handle is across from the hinge (+y of a hinge on the right); opening by a
-    # swings it towards the robot (-x) and round to the hinge's side.
-    across = 1.0 if hinge_side == "right" else -1.0
-
-    def at(a: float) -> tuple[float, float]:
-        return (-width_m * math.sin(a), across * width_m * math.cos(a))
-
-    hx, hy = handle_m[0] - at(opened_rad)[0], handle_m[1] - at(opened_rad)[1]
-    out = []
-    for k in range(1, points + 1):
-        dx, dy = at(opened_rad + (to_rad - opened_rad) * k / points)
-        out.append((hx + dx, hy + dy, handle_m[2]))
-    return out
 
 
 def carry(m: Motor, action: Action) -> bool:
     """Pull a door open along its arc (a handle), else follow a short path towards the robot."""
     # The object is in the hand: where the hand is (FK) is known better than where it is seen.
     hand = m.body.hand() or object_at(m, action.object)
-    seen = m.body.snapshot(newer_than=m.body.now() - m.cfg.stale_secs, timeout_secs=0.5)
-    if hand is None or seen is None:
+    if hand is None:
         return False
     params = m.params.get(action.object, {})
     if "door_width_m" in params:
-        opened = float(seen.state.get(f"{action.object}.door_angle_rad", 0.0))
-        arc = door_arc_m(
-            hand,
-            width_m=params["door_width_m"],
-            opened_rad=opened,
-            to_rad=max(opened, m.cfg.carry_angle_rad),
-            hinge_side=m.cfg.hinge_side,
-            points=m.cfg.carry_points,
+        return pull_door(m, action, width_m=params["door_width_m"])
+    return follow(
+        m, action, [(hand[0] - 0.03 * k, hand[1], hand[2] + 0.02 * k) for k in range(1, 6)]
+    )
+
+
+def pull_door(m: Motor, action: Action, *, width_m: float) -> bool:
+    """Pull the held handle about the door's hinge, refitting the hinge to where it is seen.
+
+    Each step turns the handle by an equal share of what is left to open, from where it is
+    now (seen, else the hand) about the hinge as estimated so far (``door_arc.py``).
+    """
+    seen = m.body.snapshot(newer_than=m.body.now() - m.cfg.stale_secs, timeout_secs=0.5)
+    start = _world_of(m, m.body.hand())
+    heading = _heading_rad(m)
+    if seen is None or start is None or heading is None:
+        return False
+    opened = float(seen.state.get(f"{action.object}.door_angle_rad", 0.0))
+    to_rad = max(opened, m.cfg.carry_angle_rad)
+    sense = opening_sense(m.cfg.hinge_side)
+    prior = assumed_hinge_xy_m(
+        start[:2],
+        heading_rad=heading,
+        width_m=width_m,
+        opened_rad=opened,
+        hinge_side=m.cfg.hinge_side,
+    )
+    hinge, places, z_m = prior, [start[:2]], start[2]
+    step_rad = (to_rad - opened) / m.cfg.carry_points
+    previous = start
+    held = _held_facts(action)
+    for _ in range(m.cfg.carry_points):
+        hinge = fit_hinge_xy_m(
+            places,
+            width_m=width_m,
+            prior_xy_m=prior,
+            prior_sd_m=m.cfg.hinge_prior_sd_m,
+            seen_sd_m=m.cfg.handle_seen_sd_m,
         )
-    else:
-        arc = [(hand[0] - 0.03 * k, hand[1], hand[2] + 0.02 * k) for k in range(1, 6)]
-    return follow(m, action, arc)
+        at = angle_about(hinge, places[-1])
+        x, y = on_arc_xy_m(hinge, width_m=width_m, angle_rad=at + sense * step_rad)
+        if not _step_to(m, (x, y, z_m), previous):
+            return False
+        previous = (x, y, z_m)
+        m.commanded()
+        seen = m.body.snapshot(newer_than=m.mark, timeout_secs=1.0)
+        if seen is not None and held and _slipped(m, seen, name=action.object, held=held):
+            log.info("carry: %s not held any more: %s", action.object, dict(seen.state))
+            return False
+        places.append(_handle_seen_xy_m(m, action.object, near=previous) or (x, y))
+    log.info(
+        "carry: hinge refitted %.3f m from the assumed one, from %d places",
+        math.dist(hinge, prior),
+        len(places),
+    )
+    return m.until(action.adds, action.schema.watchdog_secs)
+
+
+def _held_facts(action: Action) -> frozenset[str]:
+    return frozenset(f for f in action.pre if f.startswith(f"{action.object}.held"))
+
+
+def _world_of(m: Motor, p: Vec3 | None) -> Vec3 | None:
+    return None if p is None else m.body.to_world(p)
+
+
+def _heading_rad(m: Motor) -> float | None:
+    """The base's heading in the odometry frame now."""
+    o, ahead = m.body.to_world((0.0, 0.0, 0.0)), m.body.to_world((1.0, 0.0, 0.0))
+    if o is None or ahead is None:
+        return None
+    return math.atan2(ahead[1] - o[1], ahead[0] - o[0])
+
+
+def _handle_seen_xy_m(m: Motor, name: str, *, near: Vec3) -> tuple[float, float] | None:
+    """Where ``name`` is seen now (odometry frame), when seen whole and near the hand."""
+    obj = m.body.seen(name, newer_than=m.mark)
+    if obj is None or not obj.visible or obj.position_m is None:
+        return None
+    p = m.body.to_world(obj.position_m)
+    if p is None or math.dist(p[:2], near[:2]) > m.cfg.slip_seen_within_m:
+        return None
+    return (p[0], p[1])
+
+
+def _step_to(m: Motor, point: Vec3, previous: Vec3) -> bool:
+    """Take the hand to ``point`` (odometry frame), backing the base away first if need be."""
+    if not _within_reach(m, point, hold_world=previous):
+        log.info("carry: %s out of the arm's room even after backing away", point)
+        return False
+    if not _hand_to(m, point):
+        log.info("carry: the hand cannot reach %s", point)
+        return False
+    return True
 
 
 def follow(m: Motor, action: Action, path_arm_m: Sequence[Vec3]) -> bool:
@@ -88,14 +141,10 @@ def follow(m: Motor, action: Action, path_arm_m: Sequence[Vec3]) -> bool:
     previous = None if hand is None else m.body.to_world(hand)
     if previous is None or any(p is None for p in world):
         return False
-    held = frozenset(f for f in action.pre if f.startswith(f"{action.object}.held"))
+    held = _held_facts(action)
     for point in world:
         assert point is not None
-        if not _within_reach(m, point, hold_world=previous):
-            log.info("carry: %s out of the arm's room even after backing away", point)
-            return False
-        if not _hand_to(m, point):
-            log.info("carry: the hand cannot reach %s", point)
+        if not _step_to(m, point, previous):
             return False
         previous = point
         m.commanded()

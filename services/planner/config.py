@@ -43,6 +43,10 @@ class ExecutionConfig:
     carry_back_mps: float = 0.06
     # Which side of the handle the door's hinge is, seen from the robot: "right" or "left".
     hinge_side: str = "right"
+    # How far the hinge assumed before a pull (across the robot's heading) may be off, and how
+    # far a seen handle place may be, metres: they weigh the hinge refitted on the way.
+    hinge_prior_sd_m: float = 0.05
+    handle_seen_sd_m: float = 0.01
     # How long the gripper may take to open before a drive or a second grasp, seconds.
     gripper_secs: float = 6.0
     # While carrying, a held object seen not held counts as slipped only when seen within this
@@ -63,6 +67,8 @@ class ExecutionConfig:
         _check(self.retries >= 0 and self.replans >= 0, "retries and replans must be >= 0")
         _check(self.carry_points >= 2, "carry_points must be >= 2")
         _check(self.hinge_side in ("right", "left"), "hinge_side must be right or left")
+        _check(self.hinge_prior_sd_m > 0, "hinge_prior_sd_m must be > 0")
+        _check(self.handle_seen_sd_m > 0, "handle_seen_sd_m must be > 0")
         _check(self.command_period_secs > 0 and self.stale_secs > 0, "periods must be > 0")
         _check(len(self.home_joints_rad) == 5, "home_joints_rad needs 5 values")
 
