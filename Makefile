@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench up clean
+.PHONY: demo test test-all lint bench up clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,6 +18,10 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q
+
+# Also the tests marked slow; those on the $1 logs need `imitate data fetch dollar1_unistroke`.
+test-all: $(STAMP)
+	$(PY) -m pytest -q --slow
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

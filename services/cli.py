@@ -16,6 +16,7 @@ from pathlib import Path
 import zenoh
 
 from services.checks_cli import add_check_commands
+from services.data_cli import add_data_commands
 from services.registry import available_services, has_module, service_main
 from shared.rerun_log import RerunSink
 from shared.runtime import stop_on_signals
@@ -59,6 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_demo(sub)
     _add_bench(sub)
     add_check_commands(sub, set(available_services()))
+    add_data_commands(sub)
     for name in ("robot", "library", "vision", "planner"):
         if has_module(name, "commands"):
             importlib.import_module(f"services.{name}.commands").add_commands(sub)

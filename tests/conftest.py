@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import socket
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -14,7 +13,6 @@ from hypothesis import settings
 from shared.session import client_config, open_session, router_config
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = Path(os.environ.get("IMITATE_SHARED", REPO.parent / "shared"))
 
 # No per-example deadline: a scheduling stall on a loaded machine is not a slow function, and
 # the suite's speed is measured in benchmarks. Examples are derived from each test, so that every
@@ -28,12 +26,13 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Without ``--slow``, deselect the tests marked slow (the summary counts them apart)."""
     if config.getoption("--slow"):
         return
-    skip = pytest.mark.skip(reason="slow: run with --slow")
-    for item in items:
-        if "slow" in item.keywords:
-            item.add_marker(skip)
+    slow = [item for item in items if "slow" in item.keywords]
+    if slow:
+        config.hook.pytest_deselected(items=slow)
+        items[:] = [item for item in items if "slow" not in item.keywords]
 
 
 def free_port() -> int:
@@ -71,11 +70,3 @@ def new_client(router_endpoint: str) -> Iterator[Callable[[], zenoh.Session]]:
     yield make
     for session in sessions:
         session.close()
-
-
-@pytest.fixture
-def shared_dir() -> Path:
-    """The read-only ../shared folder (data, vectors, spec); skips where it is absent."""
-    if not SHARED.is_dir():
-        pytest.skip(f"{SHARED} is absent")
-    return SHARED

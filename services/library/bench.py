@@ -1,19 +1,18 @@
 """Benchmark: classification time per query, the library against 1-NN DTW with dtaidistance.
 
 Both learn from the same training samples of the $1 unistroke logs (all 11 writers, seeded
-order) and answer the same held-out queries, in one run, for training sets of 100, 1000 and 5000
-samples. The anchor is what the data README measures: every sample resampled to 64 points,
-centroid at the origin, larger bounding-box side 1, 1-NN with dtaidistance's C DTW (full window),
-one thread (``parallel=False``) like the library, and also with OpenMP on every core.
+order; ``imitate data fetch dollar1_unistroke`` installs them) and answer the same held-out
+queries, in one run, for training sets of 100, 1000 and 5000 samples. The anchor is what the data
+README measures: every sample resampled to 64 points, centroid at the origin, larger bounding-box
+side 1, 1-NN with dtaidistance's C DTW (full window), one thread (``parallel=False``) like the
+library, and also with OpenMP on every core.
 
 ``imitate bench library --json`` prints the returned dict.
 """
 
 from __future__ import annotations
 
-import os
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,15 +21,10 @@ from numpy.typing import NDArray
 from services.library.evaluate import Sample, load_jsonl
 from services.library.features import normalise, resample_polyline
 from services.library.library import Library
+from shared.datasets import data_path
 
 SIZES = (100, 1000, 5000)
 QUICK_SIZES = (100, 500)
-
-
-def _data_path() -> Path:
-    shared = os.environ.get("IMITATE_SHARED")
-    root = Path(shared) if shared else Path(__file__).resolve().parents[2] / ".." / "shared"
-    return root / "data" / "dollar1_unistroke.jsonl"
 
 
 def anchor_series(points: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -88,7 +82,7 @@ def run(*, quick: bool = False) -> dict[str, Any]:
         "dtaidistance_parallel": {...}, "time_ratio", "time_ratio_parallel"}]}``; a ratio is
         library time / anchor time (below 1 is faster).
     """
-    samples = load_jsonl(_data_path())
+    samples = load_jsonl(data_path("dollar1_unistroke"))
     order = np.random.default_rng(0).permutation(len(samples))
     n_test = 60 if quick else 280
     test = [samples[i] for i in order[:n_test]]

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from shared.datasets import DATASETS, data_path
+
 
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``imitate library ...`` to the ``imitate`` parser."""
@@ -16,12 +18,13 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     ev = cmds.add_parser(
         "eval",
         help="accuracy, Table 2 columns and novelty metrics on a JSON-lines data set",
-        description="Evaluate the library on DATA.jsonl ({label, writer, split, points, t?} per "
-        "line). split: the data's own split, else leave one writer out, else stratified 5-fold; "
-        "online: classify then learn each sample in seeded order; openset: some classes never "
-        "learnt, reporting novelty detection, false rejects and AUROC.",
+        description="Evaluate the library on DATA: a data set's name (`imitate data list`) or a "
+        "JSON-lines file ({label, writer, split, points, t?} per line, plain or .xz). split: the "
+        "data's own split, else leave one writer out, else stratified 5-fold; online: classify "
+        "then learn each sample in seeded order; openset: some classes never learnt, reporting "
+        "novelty detection, false rejects and AUROC.",
     )
-    ev.add_argument("data", type=Path, help="the data set, JSON lines")
+    ev.add_argument("data", help="a data set's name (e.g. chartraj_half) or a JSON-lines file")
     ev.add_argument("--protocol", choices=("split", "online", "openset"), default="split")
     ev.add_argument("--classes", help="comma-separated labels to keep (default all)")
     ev.add_argument("--per-class", type=int, help="at most this many samples per label")
@@ -40,7 +43,10 @@ def _eval(args: argparse.Namespace) -> int:
     from services.library.evaluate import evaluate, load_jsonl  # fast --help
 
     try:
-        samples = load_jsonl(args.data)
+        path = Path(args.data)
+        samples = load_jsonl(
+            path if path.is_file() or args.data not in DATASETS else data_path(args.data)
+        )
         writers = _split(args.writers)
         if writers is not None:
             samples = [s for s in samples if s.writer in writers]

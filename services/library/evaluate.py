@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from services.library.config import LibraryConfig
 from services.library.library import ClassifyResult, Library
+from shared.datasets import open_text
 
 PROTOCOLS = ("split", "online", "openset")
 # Left out by default in the open-set protocol when all of them are present (the $1 gestures
@@ -55,13 +56,13 @@ class Sample:
 
 
 def load_jsonl(path: str | Path) -> list[Sample]:
-    """Read a JSON-lines trajectory file; blank lines are skipped.
+    """Read a JSON-lines trajectory file, plain or xz-compressed (``.xz``); skip blank lines.
 
     Raises:
         ValueError: a line is not a sample, with its line number.
     """
     out = []
-    with Path(path).open(encoding="utf-8") as fh:
+    with open_text(Path(path)) as fh:
         for number, line in enumerate(fh, start=1):
             if not line.strip():
                 continue

@@ -14,13 +14,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import time
 import warnings
 from collections.abc import Callable, Sequence
 from functools import partial
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -37,27 +35,17 @@ from services.schema.path import (
     track_path,
 )
 from services.schema.spatial import FloatArray, axis_angle_matrix, transform
+from shared.datasets import data_path, open_text
 
 ANCHOR = {"rtb_ik_LM_us_per_solve": 58.0, "rtb_ik_LM_us_per_waypoint": 20.0}
 Solver = Callable[[FloatArray, FloatArray], FloatArray]
 
 
-def _shared_data() -> Path:
-    default = Path(__file__).resolve().parents[2] / ".." / "shared"
-    return Path(os.environ.get("IMITATE_SHARED", default)) / "data" / "pbdlib_letters.jsonl"
-
-
 def _letter(description: ArmDescription) -> tuple[str, FloatArray]:
-    path = _shared_data()
-    if path.exists():
-        with path.open() as handle:
-            sample = next(s for s in map(json.loads, handle) if s["label"] == "S")
-        return "pbdlib letter S", fit_path_to_workspace(
-            description, np.array(sample["points"])
-        ).points_m
-    t = np.linspace(0.0, 2.0 * math.pi, 200)  # stand-in when shared data is absent: a figure 8
-    return "figure eight", fit_path_to_workspace(
-        description, np.column_stack([np.sin(t), np.sin(2 * t)])
+    with open_text(data_path("pbdlib_letters")) as handle:
+        sample = next(s for s in map(json.loads, handle) if s["label"] == "S")
+    return "pbdlib letter S", fit_path_to_workspace(
+        description, np.array(sample["points"])
     ).points_m
 
 

@@ -2,8 +2,8 @@
 
 Each letter is one pen stroke through a few control points (y up, letter height about 1),
 interpolated by a Catmull-Rom spline. A seeded *writer* slants, stretches, rotates and wobbles it,
-so that samples of one letter differ the way two people's do. The real data sets live outside
-the repository (``../shared/data``); these let ``imitate demo`` run on embedded defaults.
+so that samples of one letter differ the way two people's do. Real handwriting is in the data sets
+of ``shared/data``; these letters are what ``imitate demo`` learns and writes.
 """
 
 from __future__ import annotations

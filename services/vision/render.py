@@ -1,6 +1,6 @@
 """Demonstration renderer: a marked demonstrator whose wrist writes a letter, with ground truth.
 
-The wrist follows a path (by default a real pbdlib letter from ``shared/data``), the elbow comes
+The wrist follows a path (by default a real pbdlib letter, ``pbdlib_letters``), the elbow comes
 from a two-link arm solved for each wrist position, and the scene adds what a real camera sees:
 clutter, a moving occluder, a lighting change, camera shake, blur and sensor noise. Rendering is
 seeded: the same ``RenderConfig`` gives the same frames. The ground truth holds every marker's
@@ -23,7 +23,6 @@ from services.vision.truth import (
     GroundTruth,
     letter_points,
     place_in_reach,
-    shared_data_dir,
     solve_elbow,
 )
 
@@ -35,7 +34,6 @@ __all__ = [
     "letter_points",
     "render",
     "render_lazily",
-    "shared_data_dir",
     "solve_elbow",
 ]
 

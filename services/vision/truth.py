@@ -2,20 +2,21 @@
 
 The truth holds every marker's true pixel position per frame (after the camera shake), how much
 of each marker is visible, and the objects' centroids, widths and depths. Letters come from the
-pbdlib "2Dletters" set in ``shared/data`` (MIT licence, S. Calinon), found through
-``$IMITATE_SHARED`` or ``<repo>/../shared``.
+pbdlib "2Dletters" set that ships with the project (``pbdlib_letters`` in ``shared/data``, MIT
+licence, S. Calinon).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from shared.datasets import data_path, open_text
 
 
 @dataclass
@@ -62,25 +63,24 @@ class GroundTruth:
         )
 
 
-def shared_data_dir() -> Path:
-    """Return the shared data folder: ``$IMITATE_SHARED/data`` or ``<repo>/../shared/data``."""
-    root = os.environ.get("IMITATE_SHARED")
-    base = Path(root) if root else Path(__file__).resolve().parents[2] / ".." / "shared"
-    return base / "data"
-
-
 def letter_points(letter: str, *, index: int = 0, path: Path | None = None) -> np.ndarray:
     """Return one pbdlib demonstration of ``letter``: (200, 2) points, y up, arbitrary units.
 
+    Args:
+        letter: the label, ``"A"`` to ``"Z"``.
+        index: which of its demonstrations, in file order.
+        path: another JSON-lines file of the same format (plain or ``.xz``) instead of the
+            shipped ``pbdlib_letters``.
+
     Raises:
-        FileNotFoundError: when the data file is not there.
+        FileNotFoundError: when ``path`` is not there.
         ValueError: when the letter has fewer than ``index + 1`` demonstrations.
     """
-    source = path or shared_data_dir() / "pbdlib_letters.jsonl"
+    source = path or data_path("pbdlib_letters")
     if not source.is_file():
-        raise FileNotFoundError(f"{source} not found: set IMITATE_SHARED to the shared folder")
+        raise FileNotFoundError(f"{source} not found")
     found = -1
-    with source.open() as handle:
+    with open_text(source) as handle:
         for line in handle:
             sample = json.loads(line)
             if sample["label"] == letter:

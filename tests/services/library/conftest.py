@@ -1,41 +1,37 @@
-"""Fixtures for the movement-library tests: the real trajectory data, in small subsets."""
+"""Fixtures for the movement-library tests: the real trajectory data, in small subsets.
+
+``chartraj_half`` and ``pbdlib_letters`` ship with the project. ``dollar1_unistroke`` does not
+(its licence grants no redistribution): the tests that use it are all marked slow and skip, saying
+so, until ``imitate data fetch dollar1_unistroke`` has installed it.
+"""
 
 from __future__ import annotations
-
-import os
-from pathlib import Path
 
 import pytest
 
 from services.library.evaluate import Sample, load_jsonl, select
-
-
-def shared_dir() -> Path:
-    """IMITATE_SHARED if set, else <repo>/../shared."""
-    env = os.environ.get("IMITATE_SHARED")
-    return Path(env) if env else Path(__file__).resolve().parents[3] / ".." / "shared"
+from shared.datasets import data_path, installed
 
 
 def _data(name: str) -> list[Sample]:
-    path = shared_dir() / "data" / name
-    if not path.exists():
-        pytest.skip(f"{path} is absent")
-    return load_jsonl(path)
+    if not installed(name):
+        pytest.skip(f"data set {name} is not installed: run `imitate data fetch {name}`")
+    return load_jsonl(data_path(name))
 
 
 @pytest.fixture(scope="session")
 def chartraj() -> list[Sample]:
-    return _data("chartraj_half.jsonl")
+    return _data("chartraj_half")
 
 
 @pytest.fixture(scope="session")
 def dollar() -> list[Sample]:
-    return _data("dollar1_unistroke.jsonl")
+    return _data("dollar1_unistroke")
 
 
 @pytest.fixture(scope="session")
 def pbdlib() -> list[Sample]:
-    return _data("pbdlib_letters.jsonl")
+    return _data("pbdlib_letters")
 
 
 @pytest.fixture(scope="session")

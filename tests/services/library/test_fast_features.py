@@ -27,9 +27,17 @@ def assert_same(points: np.ndarray, cfg: FeatureConfig, monkeypatch: pytest.Monk
 
 
 @pytest.mark.parametrize("mode", ["resampled", "paper"])
-def test_real_movements_give_the_reference_features(dollar, chartraj, mode, monkeypatch):
+def test_real_movements_give_the_reference_features(pbdlib, chartraj, mode, monkeypatch):
     cfg = FeatureConfig(feature_mode=mode)
-    for s in dollar[::40] + chartraj[::20]:
+    for s in pbdlib[::10] + chartraj[::20]:
+        assert_same(np.asarray(s.points), cfg, monkeypatch)
+
+
+@pytest.mark.slow  # with the other tests on the fetched $1 logs
+@pytest.mark.parametrize("mode", ["resampled", "paper"])
+def test_real_gestures_give_the_reference_features(dollar, mode, monkeypatch):
+    cfg = FeatureConfig(feature_mode=mode)
+    for s in dollar[::40]:
         assert_same(np.asarray(s.points), cfg, monkeypatch)
 
 

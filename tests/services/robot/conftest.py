@@ -10,12 +10,9 @@ from services.robot.config import PioneerConfig, SimConfig
 
 
 @pytest.fixture
-def vectors_path(shared_dir: Path) -> Path:
-    """The byte-exact ARCOS vectors (skips where ../shared is absent)."""
-    path = shared_dir / "vectors" / "arcos.json"
-    if not path.exists():
-        pytest.skip(f"vectors absent: {path}")
-    return path
+def vectors_path() -> Path:
+    """The byte-exact ARCOS vectors (``vectors/arcos.json`` beside these tests)."""
+    return Path(__file__).resolve().parent / "vectors" / "arcos.json"
 
 
 # Short arm settling and fast joints keep the suite quick; the logic is the same as the defaults.

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -11,10 +10,6 @@ from services.schema import ArmDescription, fk_many
 
 REPO = Path(__file__).resolve().parents[3]
 ARTIFACTS = REPO / "tests" / "artifacts" / "schema"
-
-
-def shared_dir() -> Path:
-    return Path(os.environ.get("IMITATE_SHARED", REPO / ".." / "shared")).resolve()
 
 
 def random_configurations(description: ArmDescription, count: int, seed: int) -> np.ndarray:

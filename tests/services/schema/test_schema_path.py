@@ -16,7 +16,7 @@ from services.schema import (
     track_path,
     validate_path,
 )
-from tests.services.schema.schema_testlib import shared_dir
+from shared.datasets import data_path, open_text
 
 
 def circle(count=200, radius=0.08, centre=(0.30, 0.0, 0.05)):
@@ -67,10 +67,7 @@ def test_path_through_the_singular_straight_arm(pioneer):
 
 
 def test_a_real_letter_fitted_in_a_vertical_plane_is_tracked(pioneer):
-    data = shared_dir() / "data" / "pbdlib_letters.jsonl"
-    if not data.exists():
-        pytest.skip(f"shared data not found at {data}")
-    with data.open() as handle:
+    with open_text(data_path("pbdlib_letters")) as handle:
         sample = next(json.loads(line) for line in handle if json.loads(line)["label"] == "S")
     fit = fit_path_to_workspace(pioneer, np.array(sample["points"]))
     assert fit.points_m.shape == (len(sample["points"]), 3)

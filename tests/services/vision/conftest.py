@@ -7,15 +7,14 @@ from pathlib import Path
 import pytest
 
 from services.vision.media import write_video
-from services.vision.render import GroundTruth, RenderConfig, render, shared_data_dir
+from services.vision.render import GroundTruth, RenderConfig, render
+from shared.datasets import data_path
 
 
 @pytest.fixture(scope="session")
 def letters() -> Path:
-    path = shared_data_dir() / "pbdlib_letters.jsonl"
-    if not path.is_file():
-        pytest.skip(f"shared data not found at {path} (set IMITATE_SHARED)")
-    return path
+    """The pbdlib letters the renderer's wrist follows (shipped: ``shared/data``)."""
+    return data_path("pbdlib_letters")
 
 
 @pytest.fixture(scope="session")
