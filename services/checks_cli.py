@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -85,6 +86,13 @@ def _add_exec_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     check.add_argument(
         "--fault", default="none", help="none, a fault name, or all (see services.exec_check)"
     )
+    check.add_argument(
+        "--turn-deg",
+        type=float,
+        default=0.0,
+        help="turn the scene this far (left) about the robot's start; from about 35 the handle "
+        "is out of view at the start and Search must find it",
+    )
     check.add_argument("--json", action="store_true", help="print one JSON object instead")
     check.set_defaults(func=_run_exec_check)
 
@@ -97,6 +105,7 @@ def _run_exec_check(args: argparse.Namespace) -> int:
         print(f"exec-check: --fault takes all or some of {', '.join(FAULTS)}", file=sys.stderr)
         return 2
     seeds = [int(s) for s in args.seeds.split(",")]
-    runs = [run_exec(seed, fault) for fault in faults for seed in seeds]
+    turn_rad = math.radians(args.turn_deg)
+    runs = [run_exec(seed, fault, turn_rad=turn_rad) for fault in faults for seed in seeds]
     print(json.dumps(summary(runs), indent=2) if args.json else table(runs))
     return 0 if all(opened(r) for r in runs) else 1

@@ -31,7 +31,7 @@ from services.robot.config import PioneerConfig, RobotServiceConfig, SimConfig
 from services.robot.faults import FaultConfig
 from services.robot.node import run as run_robot
 from services.robot.truth import SimTruth
-from services.robot.world_config import WorldConfig
+from services.robot.world_config import WorldConfig, turned_about_start
 from services.schema.config import SchemaConfig
 from services.schema.node import run as run_schema
 from services.supervisor import free_endpoint
@@ -71,6 +71,8 @@ class ExecRun:
     stopped: bool
     # (seconds after execute, action, status) as actions/status said.
     statuses: list[tuple[float, str, str]] = field(default_factory=list)
+    # The scene turned about the robot's start, degrees (0: the handle in view at the start).
+    turn_deg: float = 0.0
 
 
 class _Listen:
@@ -133,13 +135,17 @@ class _Listen:
             sub.undeclare()
 
 
-def robot_config(seed: int, fault: str) -> RobotServiceConfig:
-    """The simulated robot of ``seed`` with ``fault`` (one of FAULTS) switched on."""
+def robot_config(seed: int, fault: str, *, turn_rad: float = 0.0) -> RobotServiceConfig:
+    """The simulated robot of ``seed`` with ``fault`` (one of FAULTS) switched on.
+
+    ``turn_rad`` turns the scene about the robot's start (``turned_about_start``): from about
+    35 degrees either way the handle is out of view at the start, and Search must find it.
+    """
     if fault not in FAULTS:
         raise ValueError(f"fault must be one of {FAULTS}, got {fault!r}")
     on: dict[str, Any] = {} if fault == "none" else {fault: True}
-    faults = FaultConfig(**on)
-    sim = SimConfig(seed=seed, world=WorldConfig(faults=faults))
+    world = turned_about_start(WorldConfig(faults=FaultConfig(**on)), turn_rad)
+    sim = SimConfig(seed=seed, world=world)
     return RobotServiceConfig(robot=PioneerConfig(sim=sim))
 
 
@@ -148,9 +154,16 @@ def _still(m: dict[str, Any]) -> bool:
 
 
 def run_exec(
-    seed: int, fault: str = "none", *, timeout_secs: float = 300.0, task: str = "open_door"
+    seed: int,
+    fault: str = "none",
+    *,
+    timeout_secs: float = 300.0,
+    task: str = "open_door",
+    turn_rad: float = 0.0,
 ) -> ExecRun:
     """Execute ``task`` on the simulated robot of ``seed`` with ``fault`` (see the module).
+
+    ``turn_rad``: the scene turned about the robot's start (see `robot_config`).
 
     Raises:
         CheckError: a service did not start or did not answer in time.
@@ -167,15 +180,17 @@ def run_exec(
         listen = _Listen(session, truth)
         try:
             with (
-                serving(robot, robot_config(seed, fault), zcfg),
+                serving(robot, robot_config(seed, fault, turn_rad=turn_rad), zcfg),
                 serving(run_schema, SchemaConfig(), zcfg),
                 serving(run_planner, PlannerConfig(), zcfg),
                 serving(run_vision, vision_cfg, zcfg),
             ):
                 _ready(session, listen)
-                return _execute(
+                run = _execute(
                     session, listen, seed=seed, fault=fault, timeout_secs=timeout_secs, task=task
                 )
+                run.turn_deg = math.degrees(turn_rad)
+                return run
         finally:
             listen.close()
 

@@ -7,7 +7,7 @@ are configured in one place; units are in the field names.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from services.robot.faults import FaultConfig
 
@@ -63,6 +63,25 @@ class WorldConfig:
         require_positive("slip_distance_m", self.slip_distance_m)
         if not 0 < self.camera_fov_rad < math.pi:
             raise ValueError(f"camera_fov_rad must be in (0, pi), got {self.camera_fov_rad}")
+
+
+def turned_about_start(cfg: WorldConfig, angle_rad: float) -> WorldConfig:
+    """``cfg`` with the fridge and the cylinder turned ``angle_rad`` about the robot's start.
+
+    Positive turns them to the left. A robot that starts as before then faces elsewhere and
+    must look for them.
+    """
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+
+    def turn(p: tuple[float, float]) -> tuple[float, float]:
+        return (c * p[0] - s * p[1], s * p[0] + c * p[1])
+
+    return replace(
+        cfg,
+        hinge_xy_m=turn(cfg.hinge_xy_m),
+        door_closed_dir_rad=cfg.door_closed_dir_rad + angle_rad,
+        cylinder_xy_m=turn(cfg.cylinder_xy_m),
+    )
 
 
 @dataclass(frozen=True)

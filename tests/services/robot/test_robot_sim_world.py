@@ -7,6 +7,7 @@ import math
 from services.robot.arcos import Cmd
 from services.robot.config import INVENTED_ARM_JOINTS, SimConfig, WorldConfig
 from services.robot.sim_world import World, arm_tip_in_arm_base_m
+from services.robot.world_config import turned_about_start
 from tests.services.robot.simclock import Script
 
 
@@ -29,6 +30,16 @@ def test_camera_sees_what_is_in_front_and_in_range():
     toward = math.atan2(0.5, 1.0)
     cyl = {v.name: v for v in world.camera_view((0.0, 0.0, toward))}["cylinder"]
     assert cyl.visible and abs(cyl.bearing_rad) < 0.05
+
+
+def test_a_scene_turned_about_the_start_is_out_of_view_until_the_robot_turns_with_it():
+    turned = World(turned_about_start(WorldConfig(), math.radians(90)))
+    assert not any(v.visible for v in turned.camera_view((0.0, 0.0, 0.0)))
+    as_before = {v.name: v for v in World(WorldConfig()).camera_view((0.0, 0.0, 0.0))}
+    for v in turned.camera_view((0.0, 0.0, math.radians(90))):
+        assert v.visible == as_before[v.name].visible
+        assert math.isclose(v.bearing_rad, as_before[v.name].bearing_rad, abs_tol=1e-9)
+        assert math.isclose(v.distance_m, as_before[v.name].distance_m, rel_tol=1e-9)
 
 
 def test_grab_carry_and_release_a_cylinder():
