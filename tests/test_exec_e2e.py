@@ -44,6 +44,15 @@ def test_the_door_opens(fault, seed):
 
 
 @pytest.mark.slow
+def test_a_handle_out_of_view_at_the_start_is_searched_for_first():
+    run = run_exec(0, "none", turn_rad=math.radians(90))
+    assert run.success and opened(run), f"{run.reason}; statuses {run.statuses}"
+    assert (run.statuses[0][1], run.statuses[0][2]) == ("Search", "running"), run.statuses
+    assert any(s[1:] == ("Search", "done") for s in run.statuses), run.statuses
+    assert run.frames_to_sighting is not None and run.frames_to_sighting > 1
+
+
+@pytest.mark.slow
 def test_a_locked_door_stops_the_robot_and_says_why():
     run = run_exec(0, "door_locked")
     assert not run.success and run.reason, run.statuses
@@ -53,8 +62,10 @@ def test_a_locked_door_stops_the_robot_and_says_why():
 
 
 def test_exec_check_flags_reach_the_command():
-    args = build_parser().parse_args(["exec-check", "--seeds", "3,4", "--fault", "all", "--json"])
-    assert (args.seeds, args.fault, args.json) == ("3,4", "all", True)
+    args = build_parser().parse_args(
+        ["exec-check", "--seeds", "3,4", "--fault", "all", "--turn-deg", "90", "--json"]
+    )
+    assert (args.seeds, args.fault, args.turn_deg, args.json) == ("3,4", "all", 90.0, True)
     assert args.func.__name__ == "_run_exec_check"
 
 
