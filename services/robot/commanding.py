@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from services.robot.arcos import Cmd, command, pack_two_byte
 from services.robot.armpac import JointInfo
 from services.robot.config import PioneerConfig
+from services.robot.models import RobotParams
 from services.robot.robot import (
     Action,
     ArmCommand,
@@ -122,10 +123,12 @@ def base_velocity(cmd: BaseCommand, cfg: PioneerConfig) -> tuple[BaseCommand, li
     return BaseCommand(vel / 1000, math.radians(rvel)), frames
 
 
-def wheels(cmd: WheelsCommand, cfg: PioneerConfig) -> tuple[WheelsCommand, list[Outgoing]]:
-    """VEL2 in Vel2Divisor units, within the speed and turn-rate limits (quantised inwards)."""
+def wheels(
+    cmd: WheelsCommand, cfg: PioneerConfig, params: RobotParams
+) -> tuple[WheelsCommand, list[Outgoing]]:
+    """VEL2 in the model's Vel2Divisor units, within the speed and turn limits (rounded inwards)."""
     _finite(cmd.left_mps, cmd.right_mps)
-    div, base = cfg.params.vel2_divisor_mmps, wheel_base_mm(cfg.params)
+    div, base = params.vel2_divisor_mmps, wheel_base_mm(params)
     v = _clamp(
         (cmd.left_mps + cmd.right_mps) / 2 * 1000,
         -cfg.max_speed_mps * 1000,
@@ -187,13 +190,18 @@ def stop(cmd: StopCommand) -> list[Outgoing]:
     return frames
 
 
-def base_frames(action: Action, cfg: PioneerConfig) -> tuple[Action, list[Outgoing], bool]:
-    """(what is sent, its frames, whether it asks the base to move) for a base action."""
+def base_frames(
+    action: Action, cfg: PioneerConfig, params: RobotParams
+) -> tuple[Action, list[Outgoing], bool]:
+    """(what is sent, its frames, whether it asks the base to move) for a base action.
+
+    `params` are the connected model's factors (VEL2 units and wheel base differ per model).
+    """
     if isinstance(action, BaseCommand):
         base, frames = base_velocity(action, cfg)
         return base, frames, base.v_mps != 0 or base.omega_radps != 0
     if isinstance(action, WheelsCommand):
-        w, frames = wheels(action, cfg)
+        w, frames = wheels(action, cfg, params)
         return w, frames, w.left_mps != 0 or w.right_mps != 0
     if isinstance(action, HeadingCommand):
         h, frames = heading(action)

@@ -4,9 +4,15 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 import threading
+from dataclasses import replace
+from typing import TYPE_CHECKING
 
 from shared.runtime import stop_on_signals
+
+if TYPE_CHECKING:
+    from services.robot.config import SimConfig
 
 
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -14,30 +20,70 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     sim = sub.add_parser(
         "sim",
         help="the Pioneer robot simulator alone, speaking ARCOS on TCP",
-        description="Serve the simulated Pioneer 2-DX + Pioneer Arm on TCP; connect a driver to "
-        "socket://HOST:PORT (imitate serve robot --robot socket://127.0.0.1:8101).",
+        description="Serve a simulated Pioneer (a 2-DX with a Pioneer Arm and a paddle gripper "
+        "unless told otherwise) on TCP; connect a driver to socket://HOST:PORT "
+        "(imitate serve robot --robot socket://127.0.0.1:8101).",
     )
     sim.add_argument(
         "--port", type=int, default=8101, help="TCP port (default 8101; 0: a free one)"
     )
     sim.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1)")
-    sim.add_argument("--seed", type=int, default=0, help="seed of the simulator (default 0)")
+    sim.add_argument("--seed", type=int, help="seed of the simulator (default: the config's, 0)")
+    sim.add_argument(
+        "--model",
+        help="the model to be (p2dx, p2de, p2ce, p2at, p3dx, p3at): its units, top speeds and "
+        "the subclass it names in SYNC2 and CONFIGpac (default: the config's, p2dx)",
+    )
+    sim.add_argument("--config", help="a TOML file of simulator settings (SimConfig fields)")
+    sim.add_argument(
+        "--cfg",
+        action="append",
+        metavar="KEY:VALUE",
+        help="one simulator setting, e.g. has_arm:false, has_gripper:false, robot_subclass:p9 "
+        "(repeatable; over --config)",
+    )
     sim.add_argument("--duration-secs", type=float, help="stop after this long")
     sim.set_defaults(func=_sim)
 
 
-def _sim(args: argparse.Namespace) -> int:
-    from services.robot.simulator import serve_simulator  # keeps --help fast
+def sim_config(args: argparse.Namespace) -> SimConfig:
+    """The simulator's settings from ``--config``, ``--cfg``, then ``--model`` and ``--seed``.
 
+    Raises:
+        ConfigError: for an unknown setting or a value that does not fit.
+    """
+    from services.robot.config import SimConfig
+    from shared.config import ConfigError, load_config, parse_overrides
+
+    cfg = load_config(SimConfig, toml_path=args.config, overrides=parse_overrides(args.cfg))
+    try:
+        if args.model is not None:
+            cfg = replace(cfg, model=args.model)
+        if args.seed is not None:
+            cfg = replace(cfg, seed=args.seed)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from exc
+    return cfg
+
+
+def _sim(args: argparse.Namespace) -> int:
+    from services.robot.simulator import serve_simulator
+    from shared.config import ConfigError
+
+    try:
+        cfg = sim_config(args)
+    except ConfigError as exc:
+        print(f"imitate sim: {exc}", file=sys.stderr)
+        return 2
     logging.basicConfig(level=logging.INFO, format="%(asctime)s sim %(levelname)s %(message)s")
     stop = threading.Event()
     with stop_on_signals(stop):
         serve_simulator(
             args.port,
             args.host,
-            args.seed,
             duration_secs=args.duration_secs,
             stop_event=stop,
+            config=cfg,
             on_ready=lambda url: print(f"imitate sim: listening on {url}", flush=True),
         )
     return 0

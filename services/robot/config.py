@@ -13,15 +13,18 @@ from typing import Literal
 
 from services.robot.armpac import JointInfo
 from services.robot.faults import FaultConfig
+from services.robot.models import MODELS, ParamOverrides, RobotParams, require_model
 from services.robot.world_config import CameraConfig, WorldConfig
 from services.robot.world_config import require_positive as _positive
 
-# WorldConfig, CameraConfig and FaultConfig live in their own modules; imported from here too.
+# WorldConfig, CameraConfig, FaultConfig, RobotParams and ParamOverrides live in their own
+# modules; imported from here too.
 __all__ = [
     "INVENTED_ARM_JOINTS",
     "CameraConfig",
     "FaultConfig",
     "JointLimit",
+    "ParamOverrides",
     "PioneerConfig",
     "RobotParams",
     "RobotServiceConfig",
@@ -41,30 +44,6 @@ INVENTED_ARM_JOINTS: tuple[JointInfo, ...] = (
     JointInfo(speed=30, home=127, min=35, center=127, max=220, ticks_per_90=100),
     JointInfo(speed=20, home=220, min=40, center=127, max=220, ticks_per_90=127),
 )
-
-
-@dataclass(frozen=True)
-class RobotParams:
-    """Unit conversion factors of the robot model (p2dx values from ARIA params, spec §3.1)."""
-
-    # Millimetres per XPOS/YPOS unit (DistConvFactor).
-    dist_conv_mm: float = 0.84
-    # Radians per THPOS/CONTROL unit (AngleConvFactor, 4096 units per turn).
-    angle_conv_rad: float = 2 * math.pi / 4096
-    # mm/s per wheel-speed unit (VelConvFactor).
-    vel_conv_mmps: float = 1.0
-    # Millimetres per sonar range unit (RangeConvFactor).
-    range_conv_mm: float = 0.268
-    # mm/s per VEL2 wheel unit (Vel2Divisor).
-    vel2_divisor_mmps: float = 20.0
-    # rad/s per mm/s of (R - L) / 2 (DiffConvFactor); fixes the wheel base.
-    diff_conv: float = 0.0056
-
-    def __post_init__(self) -> None:
-        for name in ("dist_conv_mm", "angle_conv_rad", "vel_conv_mmps", "range_conv_mm"):
-            _positive(name, getattr(self, name))
-        _positive("vel2_divisor_mmps", self.vel2_divisor_mmps)
-        _positive("diff_conv", self.diff_conv)
 
 
 @dataclass(frozen=True)
@@ -107,14 +86,20 @@ class SimFaults:
 
 @dataclass(frozen=True)
 class SimConfig:
-    """The simulated Pioneer 2-DX + Pioneer Arm (spec §9)."""
+    """The simulated Pioneer (a 2-DX unless `model` says) with its arm and gripper (spec §9)."""
 
     # Seed of the simulator's own RNG (sonar noise, battery, garbage bytes).
     seed: int = 0
-    # Strings of the SYNC2 reply.
+    # The model simulated: its encoder, speed and sonar units and its top speeds (models.MODELS).
+    model: str = "p2dx"
+    # Strings of the SYNC2 reply and CONFIGpac; robot_subclass None says the model's name.
     robot_name: str = "imitate-sim"
     robot_class: str = "Pioneer"
-    robot_subclass: str = "p2dx"
+    robot_subclass: str | None = None
+    # The robot carries a Pioneer Arm (False: ARMINFO says "No arm", 0 joints; arm commands
+    # are ignored) and a paddle gripper (False: CONFIGpac HasGripper 0; GRIPPER is ignored).
+    has_arm: bool = True
+    has_gripper: bool = True
     # Time between SIPs (the ARCOS cycle).
     sip_cycle_secs: float = 0.1
     # Fixed integration step of the base, arm and world.
@@ -137,9 +122,9 @@ class SimConfig:
     trans_accel_mmps2: int = 300
     rot_vel_max_degps: int = 100
     rot_accel_degps2: int = 100
-    # Absolute tops that SETV/SETRV cannot exceed (p2dx).
-    trans_vel_top_mmps: int = 2200
-    rot_vel_top_degps: int = 500
+    # Absolute tops that SETV/SETRV cannot exceed; None: the model's MaxVelocity/MaxRVelocity.
+    trans_vel_top_mmps: int | None = None
+    rot_vel_top_degps: int | None = None
     # Battery voltage at start (a little seeded noise is added).
     battery_v: float = 12.5
     # Sonar: maximum range, Gaussian noise, readings per SIP.
@@ -156,7 +141,13 @@ class SimConfig:
     # Deliberate link faults.
     faults: SimFaults = field(default_factory=SimFaults)
 
+    @property
+    def params(self) -> RobotParams:
+        """The simulated model's units and size."""
+        return MODELS[self.model]
+
     def __post_init__(self) -> None:
+        require_model("model", self.model)
         for name in ("sip_cycle_secs", "physics_step_secs", "watchdog_secs", "battery_v"):
             _positive(name, getattr(self, name))
         if self.physics_step_secs > self.sip_cycle_secs:
@@ -171,6 +162,9 @@ class SimConfig:
             )
         if not 0 <= self.sonar_per_cycle <= 16:
             raise ValueError("sonar_per_cycle must be 0..16")
+        for name in ("trans_vel_top_mmps", "rot_vel_top_degps"):
+            if getattr(self, name) is not None:
+                _positive(name, getattr(self, name))
 
 
 @dataclass(frozen=True)
@@ -232,8 +226,15 @@ class PioneerConfig:
     reconnect: bool = True
     reconnect_backoff_secs: float = 0.1
     reconnect_backoff_max_secs: float = 2.0
-    # Robot model conversion factors.
-    params: RobotParams = field(default_factory=RobotParams)
+    # The model whose conversion factors the driver uses: "auto" takes the one the robot names
+    # (SYNC2 subclass, CONFIGpac subtype); a name of models.MODELS forces that model.
+    model: str = "auto"
+    # Used, with a warning, when the robot names a model the table does not have.
+    fallback_model: str = "p2dx"
+    # Factors that replace the chosen model's (None keeps the table's value).
+    params: ParamOverrides = field(default_factory=ParamOverrides)
+    # At most one log line per this many seconds about failed reconnect attempts.
+    reconnect_log_interval_secs: float = 30.0
     # The embedded simulator (port_url "sim"/"sim+pty" or robot_type "sim").
     sim: SimConfig = field(default_factory=SimConfig)
 
@@ -255,6 +256,12 @@ class PioneerConfig:
         for name in ("sync_timeout_secs", "link_timeout_secs", "pulse_interval_secs"):
             _positive(name, getattr(self, name))
         _positive("reconnect_backoff_secs", self.reconnect_backoff_secs)
+        require_model("model", self.model, auto=True)
+        require_model("fallback_model", self.fallback_model)
+        # A bad override (not a positive number) is refused at start, not at the first connect.
+        self.params.apply(MODELS[self.fallback_model])
+        if self.reconnect_log_interval_secs < 0:
+            raise ValueError("reconnect_log_interval_secs must be >= 0")
         if self.reconnect_backoff_max_secs < self.reconnect_backoff_secs:
             raise ValueError("reconnect_backoff_max_secs must be >= reconnect_backoff_secs")
         if len(self.joint_limits_rad) != 5 or len(self.joint_offsets_rad) != 5:

@@ -4,7 +4,8 @@ Connect = SYNC handshake, then `session.connect_sequence` (OPEN, motors, limits,
 A supervisor thread keeps the session: PULSE inside the robot's watchdog, the base command
 watchdog and deferred arm moves (`sender.CommandSender.tick`), link loss detection (no packet
 for `link_timeout_secs`, a 0xFF reset notice, a port error) and reconnect with back-off; while
-the link is down the observation says connected False and commands are refused.
+the link is down the observation says connected False and commands are refused. Each session
+converts with the factors of the model the robot names (`models.choose_model`).
 """
 
 from __future__ import annotations
@@ -20,9 +21,15 @@ from services.robot.config import PioneerConfig
 from services.robot.handshake import sync_handshake
 from services.robot.link import Link
 from services.robot.packets import ResetNotice, SyncReply, decode_packet
-from services.robot.robot import Action, Robot, RobotObservation, requires_connection
-from services.robot.sender import CommandSender
-from services.robot.session import Backoff, HandshakeChannel, connect_sequence
+from services.robot.robot import (
+    Action,
+    DeviceNotConnectedError,
+    Robot,
+    RobotObservation,
+    requires_connection,
+)
+from services.robot.sender import CommandSender, Hold, NotSentError
+from services.robot.session import Backoff, HandshakeChannel, LogThrottle, connect_sequence
 from services.robot.state import StateTracker
 
 log = logging.getLogger(__name__)
@@ -49,6 +56,7 @@ class ArcosRobot(Robot):
         self._supervisor: threading.Thread | None = None
         self._handshake_q: queue.Queue[bytes] | None = None
         self._backoff = Backoff(cfg.reconnect_backoff_secs, cfg.reconnect_backoff_max_secs)
+        self._retry_log = LogThrottle(cfg.reconnect_log_interval_secs)
         self.reconnects = 0
 
     @abstractmethod
@@ -65,10 +73,9 @@ class ArcosRobot(Robot):
         """Why the robot is not connected and what to do ('' when connected or never opened)."""
         if self._up.is_set() or not self._session:
             return ""
-        where = self._link.description if self._link is not None else self.cfg.port_url
         return (
-            f"the link to {where} dropped ({self._lost_reason}); the driver reconnects by itself "
-            f"(failed attempts so far: {self._backoff.attempts}); wait until "
+            f"the link to {self._where()} dropped ({self._lost_reason}); the driver reconnects by "
+            f"itself (failed attempts so far: {self._backoff.attempts}); wait until "
             "get_observation().connected is True or check the cable / simulator"
         )
 
@@ -147,12 +154,31 @@ class ArcosRobot(Robot):
     def send_action(self, action: Action) -> Action:
         """Clamp, send, and return what was sent (see `services.robot.commanding`).
 
+        An arm move held while the servos settle is answered once it reached the link.
+
         Raises:
             ValueError: for non-finite numbers or a wrong number of joints.
-            ArmUnavailableError: for arm commands when the robot reported no arm.
+            DeviceUnavailableError: for a command to a device the robot says it does not have.
+            DeviceNotConnectedError: when the session ended before a held move was sent.
+            NotSentError: when a held move was dropped (a stop, an arm mode, no servo power).
         """
         with self._lock:
-            return self.sender.send(action)
+            sent, hold = self.sender.send(action)
+        if hold is not None:
+            self._await_held(hold)
+        return sent
+
+    def _await_held(self, hold: Hold) -> None:
+        wait_secs = self.sender.settle_left_secs(time.monotonic()) + self.cfg.link_timeout_secs
+        if not hold.done.wait(wait_secs):
+            with self._lock:
+                self.sender.drop_hold(hold, f"the arm reported no servo power in {wait_secs:.1f} s")
+        if hold.dropped is None:
+            return
+        why = f"{self.name}: an arm move held while the servos settled was not sent: {hold.dropped}"
+        if not self._up.is_set():
+            raise DeviceNotConnectedError(f"{why}; {self.link_status()}")
+        raise NotSentError(why)
 
     # ----- session -----
     def _on_body(self, body: bytes) -> None:
@@ -204,7 +230,16 @@ class ArcosRobot(Robot):
             self._link = link
             self.sender.attach(link, settle_secs=settle)
             self._up.set()
-        log.info("%s connected to %s (%s)", self.name, link.description, result.reply.name)
+        log.info(
+            "%s connected to %s (%s): %s",
+            self.name,
+            link.description,
+            result.reply.name,
+            self.tracker.describe(),
+        )
+        model = self.tracker.model
+        if model is not None and model.warning is not None:
+            log.warning("%s: %s", self.name, model.warning)
 
     def _supervise(self) -> None:
         while not self._stop.wait(TICK_SECS):
@@ -248,7 +283,7 @@ class ArcosRobot(Robot):
             self._up.clear()
             self._lost_reason = reason
             link = self._link
-            self.sender.attach(None)
+            self.sender.attach(None, why=f"the link dropped ({reason})")
         log.warning("%s: %s; reconnecting", self.name, reason)
         if link is not None:
             link.close()
@@ -259,7 +294,24 @@ class ArcosRobot(Robot):
             self._establish()
         except ConnectionError as exc:
             self._lost_reason = str(exc)
-            self._backoff.failed(time.monotonic())
+            now = time.monotonic()
+            wait_secs = self._backoff.failed(now)
+            held = self._retry_log.allow(now)
+            if held is not None:
+                log.warning(
+                    "%s: reconnect attempt %d to %s failed: %s; next attempt in %.2f s%s",
+                    self.name,
+                    self._backoff.attempts,
+                    self._where(),
+                    exc,
+                    wait_secs,
+                    f" ({held} more failed since the last message)" if held else "",
+                )
             return
+        log.info("%s: reconnected after %d failed attempts", self.name, self._backoff.attempts)
         self.reconnects += 1
         self._backoff.reset()
+        self._retry_log.reset()
+
+    def _where(self) -> str:
+        return self._link.description if self._link is not None else self.cfg.port_url

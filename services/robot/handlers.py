@@ -1,7 +1,9 @@
 """The robot's command queryables: contract messages to driver actions, and back.
 
 Every reply is what the driver actually sent after clamping; a robot that is not connected, or
-has no arm, answers ``unreachable``; a command the driver refuses answers ``bad_request``.
+lacks the device (no arm; a CONFIGpac that says no gripper), or a held arm move that was
+dropped before it went out, answers ``unreachable``; a command the driver refuses answers
+``bad_request``.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from typing import TypeVar
 
 from services.robot import robot as actions
 from services.robot.robot import DeviceNotConnectedError, Robot
-from services.robot.sender import ArmUnavailableError
+from services.robot.sender import DeviceUnavailableError, NotSentError
 from shared.codec import BAD_REQUEST, UNREACHABLE, RequestError
 from shared.messages import (
     ArmCommand,
@@ -105,7 +107,7 @@ class RobotHandlers:
     def _call(send: Callable[[], T]) -> T:
         try:
             return send()
-        except (DeviceNotConnectedError, ArmUnavailableError) as exc:
+        except (DeviceNotConnectedError, DeviceUnavailableError, NotSentError) as exc:
             raise RequestError(UNREACHABLE, str(exc)) from exc
         except ValueError as exc:
             raise RequestError(BAD_REQUEST, str(exc)) from exc

@@ -118,6 +118,11 @@ class RobotObservation:
         base_watchdog_trips: times the base watchdog stopped the robot.
         reconnects: successful reconnects after a drop. rx_bad_packets: packets dropped.
         robot_name, robot_subclass: from the SYNC2 reply.
+        robot_model: the model whose conversion factors are in use ('' before the first session);
+        model_source: "robot" (it named the model), "config" (forced) or "fallback" (it named
+        none the table has). has_arm: this session's ARMINFO described a Pioneer Arm.
+        has_gripper: the configured gripper is there (arm fingers: ARMINFO joint 6; paddles:
+        CONFIGpac HasGripper); None while the robot has not said.
     """
 
     t: float
@@ -148,6 +153,10 @@ class RobotObservation:
     rx_bad_packets: int
     robot_name: str
     robot_subclass: str
+    robot_model: str
+    model_source: str
+    has_arm: bool
+    has_gripper: bool | None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-serialisable dict (tuples become lists on JSON encoding)."""

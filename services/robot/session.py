@@ -16,8 +16,10 @@ from services.robot.config import PioneerConfig
 from services.robot.link import Link
 from services.robot.state import StateTracker
 
-# Wait for ARMINFO before asking again, seconds (the robot answers on its next cycle).
+# Wait for ARMINFO or CONFIGpac before asking again, seconds (the robot answers on its next
+# cycle; one that never answers CONFIG costs two waits, as ARIA carries on after about 1 s).
 ARM_INFO_WAIT_SECS = 0.5
+CONFIG_WAIT_SECS = 0.5
 # Added to the arm's settling time for the transport's latency, seconds.
 SETTLE_MARGIN_SECS = 0.1
 # Slice of a blocking wait, so that disconnect() can abort a connect quickly.
@@ -62,17 +64,42 @@ class Backoff:
         self.attempts = 0
         self.next_at = 0.0
 
-    def failed(self, now_secs: float) -> None:
-        """An attempt failed (or the link just dropped): schedule the next one."""
+    def failed(self, now_secs: float) -> float:
+        """An attempt failed (or the link just dropped): schedule the next one; returns the wait."""
+        wait = self._delay
         self.attempts += 1
-        self.next_at = now_secs + self._delay
+        self.next_at = now_secs + wait
         self._delay = min(self._delay * 2, self._max)
+        return wait
 
     def reset(self) -> None:
         """Connected again."""
         self._delay = self._initial
         self.attempts = 0
         self.next_at = 0.0
+
+
+class LogThrottle:
+    """At most one message per interval, counting those held back in between."""
+
+    def __init__(self, interval_secs: float) -> None:
+        """The first message always goes out."""
+        self.interval_secs = interval_secs
+        self._last = -math.inf
+        self._held = 0
+
+    def allow(self, now_secs: float) -> int | None:
+        """None when a message now would come too soon; else how many were held back before it."""
+        if now_secs - self._last < self.interval_secs:
+            self._held += 1
+            return None
+        held, self._held, self._last = self._held, 0, now_secs
+        return held
+
+    def reset(self) -> None:
+        """Start over: the next message goes out."""
+        self._last = -math.inf
+        self._held = 0
 
 
 class HandshakeChannel:
@@ -158,9 +185,13 @@ def connect_sequence(
             f"OPEN sent to {link.description} but no SIP came within {cfg.connect_timeout_secs} s; "
             "is this an ARCOS/P2OS robot, and is the baud rate right?"
         )
-    if not _wait(tracker.arm_info_event, ARM_INFO_WAIT_SECS, abort):
-        link.send(command(Cmd.ARM_INFO))
-        _wait(tracker.arm_info_event, ARM_INFO_WAIT_SECS, abort)
+    for event, ask, wait_secs in (
+        (tracker.arm_info_event, Cmd.ARM_INFO, ARM_INFO_WAIT_SECS),
+        (tracker.config_event, Cmd.CONFIG, CONFIG_WAIT_SECS),
+    ):
+        if not _wait(event, wait_secs, abort):
+            link.send(command(ask))
+            _wait(event, wait_secs, abort)
     if tracker.calibration is None:
         return 0.0
     return _bring_up_arm(link, tracker, cfg)

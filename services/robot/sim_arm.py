@@ -36,8 +36,20 @@ class ArmTiming:
 class ArmSim:
     """Servo positions, targets, power, park and the two idle watchdogs."""
 
-    def __init__(self, joints: tuple[JointInfo, ...], timing: ArmTiming, version: str) -> None:
-        """Start connected, power off, joints at home (spec §9)."""
+    def __init__(
+        self,
+        joints: tuple[JointInfo, ...],
+        timing: ArmTiming,
+        version: str,
+        *,
+        present: bool = True,
+    ) -> None:
+        """Start connected, power off, joints at home (spec §9).
+
+        Without an arm (`present` False) only the robot's arm server answers: ARMINFO says
+        "No arm" with no joints, ARMpac says not connected, and every other command is ignored.
+        """
+        self.present = present
         self.joints = joints
         self.timing = timing
         self.version = version
@@ -47,7 +59,7 @@ class ArmSim:
         self._acc_ms = [0.0] * len(joints)
         self._home_speed: list[int | None] = [None] * len(joints)
         self.power = False
-        self.connected = True
+        self.connected = present
         self.parking = False
         self.autopark_secs = DEFAULT_AUTOPARK_SECS
         self.grippark_secs = DEFAULT_GRIPPARK_SECS
@@ -61,7 +73,7 @@ class ArmSim:
 
     def info(self) -> ArmInfo:
         """The ARMINFOpac this controller reports."""
-        return ArmInfo(self.version, self.joints)
+        return ArmInfo(self.version, self.joints) if self.present else ArmInfo("No arm", ())
 
     def packet(self) -> ArmPacket:
         """The ARMpac for the current state."""
@@ -76,7 +88,8 @@ class ArmSim:
 
     def command(self, cmd: int, value: int | None, now_secs: float) -> None:
         """Apply one arm command (70..81); anything else is ignored."""
-        if now_secs < self._init_until and cmd not in _ALLOWED_DURING_INIT:
+        busy = now_secs < self._init_until or not self.present
+        if busy and cmd not in _ALLOWED_DURING_INIT:
             return
         self._last_cmd_at = now_secs
         handlers: dict[int, Callable[[int, float], None]] = {
@@ -192,8 +205,14 @@ class ArmSim:
 class PaddleGripperSim:
     """The 2-DOF Pioneer gripper (paddles + lift) of spec §7, positions as fractions."""
 
-    def __init__(self, paddle_travel_secs: float, lift_travel_secs: float) -> None:
-        """Start with the paddles open and the lift down (deployed)."""
+    def __init__(
+        self, paddle_travel_secs: float, lift_travel_secs: float, *, present: bool = True
+    ) -> None:
+        """Start with the paddles open and the lift down (deployed).
+
+        Without a gripper (`present` False) commands are ignored and the state byte is 0.
+        """
+        self.present = present
         self.paddle_travel_secs = paddle_travel_secs
         self.lift_travel_secs = lift_travel_secs
         self.paddle = 1.0  # 1 open, 0 closed
@@ -207,6 +226,8 @@ class PaddleGripperSim:
 
     def command(self, sub: int) -> None:
         """GRIPPER sub-command 1..17; unknown values are ignored."""
+        if not self.present:
+            return
         self._expect_val = sub if sub in (16, 17) else None
         moves = {1: (1, None), 2: (-1, None), 3: (0, None), 4: (None, 1), 5: (None, -1)}
         moves |= {6: (None, 0), 7: (-1, 1), 8: (1, -1), 15: (0, 0)}
@@ -242,11 +263,15 @@ class PaddleGripperSim:
 
     def state_byte(self) -> int:
         """GRIP_STATE bits: 0 open, 1 closed, 2 moving, 4 lift up, 5 lift down, 6 lift moving."""
+        if not self.present:
+            return 0
         bits = (self.paddle >= 1.0) << 0 | (self.paddle <= 0.0) << 1 | (self.paddle_dir != 0) << 2
         return bits | (self.lift >= 1.0) << 4 | (self.lift <= 0.0) << 5 | (self.lift_dir != 0) << 6
 
     def digin_byte(self) -> int:
         """DIGIN bits of §7: limit switches read 0 at an end; beams clear; paddle switches open."""
+        if not self.present:
+            return 0
         grip_limit = 0 if self.paddle in (0.0, 1.0) else 1
         lift_limit = 0 if self.lift in (0.0, 1.0) else 1
         return grip_limit | lift_limit << 1 | 1 << 4 | 1 << 5

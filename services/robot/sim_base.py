@@ -38,6 +38,13 @@ def _approach(value: float, target: float, *, up: float, down: float) -> float:
     return value + max(-step, min(step, target - value))
 
 
+def top_speeds(cfg: SimConfig) -> tuple[int, int]:
+    """(mm/s, deg/s) that SETV and SETRV cannot exceed: as configured, else the model's tops."""
+    p = cfg.params
+    trans = cfg.trans_vel_top_mmps or round(p.max_velocity_mmps)
+    return trans, cfg.rot_vel_top_degps or round(p.max_rot_velocity_degps)
+
+
 class BaseSim:
     """Pose, velocities, setpoints and limits of the base."""
 
@@ -97,11 +104,12 @@ class BaseSim:
             self.heading_set = 0.0
 
     def _set_limit(self, cmd: int, v: int) -> None:
-        lim, c = self.limits, self._cfg
+        lim = self.limits
+        trans_top, rot_top = top_speeds(self._cfg)
         if cmd == Cmd.SETV:
-            lim.v_max = float(min(abs(v), c.trans_vel_top_mmps))
+            lim.v_max = float(min(abs(v), trans_top))
         elif cmd == Cmd.SETRV:
-            lim.w_max = math.radians(min(abs(v), c.rot_vel_top_degps))
+            lim.w_max = math.radians(min(abs(v), rot_top))
         elif cmd == Cmd.SETA and v:
             lim.accel, lim.decel = (abs(v), lim.decel) if v > 0 else (lim.accel, abs(v))
         elif cmd == Cmd.SETRA and v:

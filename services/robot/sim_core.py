@@ -18,7 +18,7 @@ from services.robot.config import RobotParams, SimConfig
 from services.robot.configpac import ConfigPacket
 from services.robot.packets import GripperPacket, ResetNotice, Sip, SonarReading, SyncReply
 from services.robot.sim_arm import ArmSim, ArmTiming, PaddleGripperSim
-from services.robot.sim_base import BaseSim
+from services.robot.sim_base import BaseSim, top_speeds
 from services.robot.sim_world import World, gripper_tip_world_m
 from services.robot.units import JointCalibration, gripper_open_fraction
 
@@ -35,12 +35,16 @@ LOG_LENGTH = 100_000
 
 
 class SimPioneer:
-    """A Pioneer 2-DX with a Pioneer Arm, a paddle gripper and a small world."""
+    """A Pioneer (a 2-DX unless `cfg.model` says) with a Pioneer Arm, a paddle gripper and a world.
+
+    `cfg.has_arm` / `cfg.has_gripper` False leave the arm / the gripper out.
+    """
 
     def __init__(self, cfg: SimConfig, params: RobotParams | None = None) -> None:
-        """Powered up, waiting for SYNC0, at time 0."""
+        """Powered up, waiting for SYNC0, at time 0; `params` replace the model's own factors."""
         self.cfg = cfg
-        self.params = params or RobotParams()
+        self.params = params or cfg.params
+        self.subclass = cfg.model if cfg.robot_subclass is None else cfg.robot_subclass
         self.rng = random.Random(cfg.seed)
         # The world's faults draw from their own stream of the seed, so that switching one on
         # leaves the sonar noise and battery of the same seed as they were.
@@ -55,8 +59,10 @@ class SimPioneer:
         timing = ArmTiming(
             cfg.arm_power_settle_secs, cfg.refuse_moves_while_settling, cfg.arm_init_secs
         )
-        self.arm = ArmSim(cfg.arm_joints, timing, "P2ArmSim1.0")
-        self.paddles = PaddleGripperSim(cfg.paddle_travel_secs, cfg.lift_travel_secs)
+        self.arm = ArmSim(cfg.arm_joints, timing, "P2ArmSim1.0", present=cfg.has_arm)
+        self.paddles = PaddleGripperSim(
+            cfg.paddle_travel_secs, cfg.lift_travel_secs, present=cfg.has_gripper
+        )
         self._cal = tuple(JointCalibration(cfg.arm_joints[i], _ARM_SIGNS[i]) for i in range(5))
         self.battery_v = cfg.battery_v + self.rng.uniform(-0.2, 0.2)
         self._sonar = [int(cfg.sonar_max_range_m * 1000)] * 8
@@ -114,7 +120,7 @@ class SimPioneer:
             self._sync_next += 1
             c = self.cfg
             if cmd.cmd == 2:
-                return [SyncReply(2, c.robot_name, c.robot_class, c.robot_subclass).encode()]
+                return [SyncReply(2, c.robot_name, c.robot_class, self.subclass).encode()]
             return [SyncReply(cmd.cmd).encode()]
         # Out of step: start over, SYNC0 echoes again.
         self._sync_next = 1 if cmd.cmd == 0 else 0
@@ -207,7 +213,7 @@ class SimPioneer:
             arm.info_pending = False
         if self.paddles.request_mode:
             p = self.paddles
-            out.append(GripperPacket(1, p.state_byte(), p.grasp_time).encode())
+            out.append(GripperPacket(int(p.present), p.state_byte(), p.grasp_time).encode())
             p.request_mode = p.request_mode if p.request_mode > 1 else 0
         if self._config_pending:
             out.append(self.config_packet().encode())
@@ -252,13 +258,35 @@ class SimPioneer:
     def config_packet(self) -> ConfigPacket:
         """A P2OS-length CONFIGpac describing this robot."""
         c, lim = self.cfg, self.base.limits
+        trans_top, rot_top = top_speeds(c)
         return ConfigPacket(
-            c.robot_class, c.robot_subclass, "SIM0001", 0, c.rot_vel_top_degps,
-            c.trans_vel_top_mmps, 300, 1000, 1000, c.robot_name,
-            round(c.sip_cycle_secs * 1000), 0, 0, 1, 1, 0, 110, 16570,
-            round(c.watchdog_secs * 1000), 0, 200, 100, 300, 50,
-            round(math.degrees(lim.w_max)), round(lim.v_max),
-        )  # fmt: skip
+            robot_type=c.robot_class,
+            subtype=self.subclass,
+            serial_number="SIM0001",
+            four_motors=0,
+            rot_vel_top=rot_top,
+            trans_vel_top=trans_top,
+            rot_accel_top=300,
+            trans_accel_top=1000,
+            pwm_max=1000,
+            name=c.robot_name,
+            sip_cycle_ms=round(c.sip_cycle_secs * 1000),
+            host_baud=0,
+            aux1_baud=0,
+            has_gripper=int(c.has_gripper),
+            front_sonar=1,
+            rear_sonar=0,
+            low_battery=110,
+            rev_count=16570,
+            watchdog_ms=round(c.watchdog_secs * 1000),
+            normal_mpacs=0,
+            stall_val=200,
+            stall_count=100,
+            joy_vel=300,
+            joy_rot_vel=50,
+            rot_vel_max=round(math.degrees(lim.w_max)),
+            trans_vel_max=round(lim.v_max),
+        )
 
 
 def _angle_units(angle_rad: float, conv_rad: float) -> int:

@@ -110,7 +110,7 @@ class SimRobot(ArcosRobot):
         """Create the simulator (seeded by `sim.seed`, default `cfg.sim`); connect() starts it."""
         cfg = cfg or PioneerConfig(robot_type="sim")
         super().__init__(cfg, name="sim")
-        self.sim = SimPioneer(sim or cfg.sim, cfg.params)
+        self.sim = SimPioneer(sim or cfg.sim)
         # Hold this lock to read or change `sim` from another thread.
         self.sim_lock = threading.RLock()
         self._t0 = time.monotonic()

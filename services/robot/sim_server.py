@@ -22,7 +22,7 @@ from collections.abc import Callable
 from typing import Literal
 
 from services.robot.arcos import frame
-from services.robot.config import RobotParams, SimConfig
+from services.robot.config import SimConfig
 from services.robot.receiver import PacketReceiver
 from services.robot.sim_core import SimPioneer
 from services.robot.sim_link import ByteLine, FaultInjector
@@ -49,11 +49,9 @@ class SimulatorServer:
         transport: Literal["tcp", "pty"] = "tcp",
         host: str = "127.0.0.1",
         port: int = DEFAULT_PORT,
-        params: RobotParams | None = None,
     ) -> None:
         """Bind the TCP port or create the pty now, so `url` is known before `start()`."""
-        self.cfg = cfg or SimConfig()
-        self.sim = SimPioneer(self.cfg, params)
+        self._plug(cfg or SimConfig())
         # Hold this lock to read or change `sim` from another thread.
         self.lock = threading.RLock()
         self.transport = transport
@@ -62,9 +60,6 @@ class SimulatorServer:
         # Bounded: with nobody listening, old bytes fall off as they would on a wire.
         self._out: deque[tuple[float, bytes]] = deque(maxlen=OUT_QUEUE_PACKETS)
         self._pending_out = b""
-        self._rx_line = ByteLine(self.cfg.byte_rate_limit)
-        self._tx_line = ByteLine(self.cfg.byte_rate_limit)
-        self.faults = FaultInjector(self.cfg.faults, random.Random(self.cfg.seed + 1))
         self._requests: deque[Callable[[], None]] = deque()
         self._silent_until = 0.0
         self._drop_after_half = False
@@ -80,6 +75,13 @@ class SimulatorServer:
         self._master = self._slave = -1
         self.host, self.port = host, 0
         self.url = self._open_tcp(host, port) if transport == "tcp" else self._open_pty()
+
+    def _plug(self, cfg: SimConfig) -> None:
+        """The robot at this port: its simulator, its line model and its link faults."""
+        self.cfg, self.sim = cfg, SimPioneer(cfg)
+        self._rx_line = ByteLine(cfg.byte_rate_limit)
+        self._tx_line = ByteLine(cfg.byte_rate_limit)
+        self.faults = FaultInjector(cfg.faults, random.Random(cfg.seed + 1))
 
     def _open_tcp(self, host: str, port: int) -> str:
         self._listener = socket.create_server((host, port))
@@ -155,6 +157,20 @@ class SimulatorServer:
     def go_silent(self, duration_secs: float) -> None:
         """Neither read nor write for a while, like an unplugged cable."""
         self._requests.append(lambda: self._silence(duration_secs))
+
+    def swap_robot(self, cfg: SimConfig) -> None:
+        """Plug another robot (e.g. another model) into this port or pty, waiting for SYNC0."""
+        self._requests.append(lambda: self._swap(cfg))
+
+    def _swap(self, cfg: SimConfig) -> None:
+        self._plug(cfg)
+        self._rx.reset()
+        self._out.clear()
+        self._pending_out = b""
+        # A TCP client sees the cable pulled; on a pty the new robot answers its next PULSE
+        # with a SYNC echo, as a robot that was never opened does.
+        if self.transport == "tcp":
+            self._drop_client()
 
     def inject_reset(self) -> None:
         """Reset the controller: send 0xFF and return to the SYNC wait state."""

@@ -52,9 +52,17 @@ def serve_simulator(
         config: full simulator configuration instead of the defaults.
         on_ready: called with the URL (e.g. ``socket://127.0.0.1:8101``) once bound.
     """
-    server = SimulatorServer(config or SimConfig(seed=seed), host=host, port=port)
+    cfg = config or SimConfig(seed=seed)
+    server = SimulatorServer(cfg, host=host, port=port)
     try:
-        log.info("ARCOS simulator listening on %s", server.url)
+        log.info(
+            "ARCOS simulator listening on %s: a %s (says %r), arm: %s, gripper: %s",
+            server.url,
+            cfg.model,
+            server.sim.subclass,
+            "yes" if cfg.has_arm else "none",
+            "yes" if cfg.has_gripper else "none",
+        )
         if on_ready is not None:
             on_ready(server.url)
         server.run(duration_secs=duration_secs, stop_event=stop_event)

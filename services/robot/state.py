@@ -1,12 +1,14 @@
 """Robot state folded from decoded packets into a `RobotObservation` (thread-safe).
 
 Keeps the odometry (15-bit unwrap), the sonar table (a SIP carries only changed readings), the
-arm positions with the ARMINFO calibration, and the gripper state. Shared by the serial driver
-and the in-process simulator robot.
+arm positions with the ARMINFO calibration, the gripper state, and the model whose factors
+convert the robot's units. A session starts from nothing the previous one said: the robot at
+the other end may be another one. Shared by the serial driver and the in-process simulator.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 import time
@@ -14,6 +16,7 @@ import time
 from services.robot.armpac import ArmInfo, ArmPacket, JointInfo
 from services.robot.config import PioneerConfig
 from services.robot.configpac import ConfigPacket
+from services.robot.models import MODELS, ModelChoice, RobotParams, choose_model
 from services.robot.packets import GripperPacket, Packet, Sip, SyncReply
 from services.robot.robot import GripperState, RobotObservation
 from services.robot.units import (
@@ -25,6 +28,8 @@ from services.robot.units import (
     sip_velocities,
 )
 
+log = logging.getLogger(__name__)
+
 SONAR_SLOTS = 16
 
 
@@ -32,41 +37,62 @@ class StateTracker:
     """Latest robot state; `on_packet` from the reader thread, `observation` from anyone."""
 
     def __init__(self, cfg: PioneerConfig) -> None:
-        """Empty state: no SIP, no arm information yet."""
+        """Empty state: no session, no SIP, no arm information yet."""
         self._cfg = cfg
         self._lock = threading.Lock()
-        self._odometry = Odometry(cfg.params)
         self.sip_event = threading.Event()
         self.arm_info_event = threading.Event()
-        self.arm_info: ArmInfo | None = None
-        self.calibration: tuple[JointCalibration, ...] | None = None
-        self.config: ConfigPacket | None = None
+        self.config_event = threading.Event()
         self.sync: SyncReply | None = None
+        self.model: ModelChoice | None = None
+        self.params: RobotParams = cfg.params.apply(MODELS[cfg.fallback_model])
         self.last_rx_mono = -math.inf
         self.last_sip_mono = -math.inf
         self.decode_errors = 0
+        self._odometry = Odometry(self.params)
+        self._forget()
+
+    def _forget(self) -> None:
+        """Drop everything a robot said: packets, arm description, CONFIGpac, pose, sonar."""
+        self.arm_info: ArmInfo | None = None
+        self.calibration: tuple[JointCalibration, ...] | None = None
+        self.config: ConfigPacket | None = None
         self._sip: Sip | None = None
         self._sip_unix: float | None = None
         self._pose = (0.0, 0.0, 0.0)
-        self._sonar_m: list[float | None] = [None] * SONAR_SLOTS
+        self._sonar_raw: list[int | None] = [None] * SONAR_SLOTS
         self._arm: ArmPacket | None = None
         self._gripper: GripperPacket | None = None
+        self._odometry = Odometry(self.params)
+        self.sip_event.clear()
+        self.arm_info_event.clear()
+        self.config_event.clear()
 
     def begin_session(self, sync: SyncReply) -> None:
-        """A new session after SYNC2: forget per-session state (odometry, sonar, arm packets)."""
+        """A new session after SYNC2: forget the previous robot, choose the model from SYNC2."""
         with self._lock:
+            self._forget()
             self.sync = sync
-            self._odometry.reset()
-            self._sip = None
-            self._arm = None
-            self._sonar_m = [None] * SONAR_SLOTS
-            self.sip_event.clear()
-            self.arm_info_event.clear()
+            self._choose_model()
             self.last_rx_mono = self.last_sip_mono = time.monotonic()
+
+    def _choose_model(self) -> ModelChoice:
+        cfg = self._cfg
+        choice = choose_model(
+            self.sync.subclass if self.sync is not None else "",
+            self.config.subtype if self.config is not None else None,
+            forced=cfg.model,
+            fallback=cfg.fallback_model,
+            overrides=cfg.params,
+        )
+        self.model, self.params = choice, choice.params
+        self._odometry.params = choice.params
+        return choice
 
     def on_packet(self, pkt: Packet) -> None:
         """Fold in one decoded packet."""
         now_mono, now_unix = time.monotonic(), time.time()
+        changed: tuple[str, str] | None = None
         with self._lock:
             self.last_rx_mono = now_mono
             if isinstance(pkt, Sip):
@@ -79,14 +105,24 @@ class StateTracker:
             elif isinstance(pkt, GripperPacket):
                 self._gripper = pkt
             elif isinstance(pkt, ConfigPacket):
+                before = self.model.model if self.model is not None else ""
                 self.config = pkt
+                after = self._choose_model().model
+                changed = (before, after) if before and before != after else None
+                self.config_event.set()
+        if changed is not None:
+            log.warning(
+                "CONFIGpac names %r: the driver converts with %s's factors instead of %s's",
+                pkt.subtype if isinstance(pkt, ConfigPacket) else "",
+                changed[1],
+                changed[0],
+            )
 
     def _on_sip(self, sip: Sip, now_unix: float) -> None:
         self._pose = self._odometry.update(sip)
         for reading in sip.sonar:
             if reading.number < SONAR_SLOTS:
-                mm = reading.range_raw * self._cfg.params.range_conv_mm
-                self._sonar_m[reading.number] = mm / 1000
+                self._sonar_raw[reading.number] = reading.range_raw
         self._sip, self._sip_unix = sip, now_unix
         self.sip_event.set()
 
@@ -110,8 +146,41 @@ class StateTracker:
         """Latest ARMpac."""
         return self._arm
 
+    @property
+    def has_arm(self) -> bool:
+        """This session's ARMINFO described a Pioneer Arm (five joints or more)."""
+        return self.calibration is not None
+
+    @property
+    def has_gripper(self) -> bool | None:
+        """The configured gripper is there; None while the robot has not said.
+
+        The arm's fingers are ARMINFO's joint 6; the paddle gripper is CONFIGpac's HasGripper.
+        """
+        if self._cfg.gripper == "arm":
+            return self.gripper_info is not None
+        has = self.config.has_gripper if self.config is not None else None
+        return None if has is None else has != 0
+
+    def describe(self) -> str:
+        """This session's robot in a line: the model and why, the arm, the gripper."""
+        with self._lock:
+            model, has_arm, has_gripper = self.model, self.has_arm, self.has_gripper
+        if model is None:
+            return "no session yet"
+        named = " / ".join(model.named) or "nothing"
+        why = {"robot": "named by the robot", "config": "robot.model", "fallback": "fallback"}
+        extra = f", overridden: {', '.join(model.overridden)}" if model.overridden else ""
+        gripper = {True: "yes", False: "none", None: "not said"}[has_gripper]
+        return (
+            f"model {model.model} ({why[model.source]}; the robot says {named}{extra}), "
+            f"arm: {'yes' if has_arm else 'none'}, {self._cfg.gripper} gripper: {gripper}"
+        )
+
     def _gripper_reading(self) -> tuple[float, GripperState]:
         if self._cfg.gripper == "paddle":
+            if self.has_gripper is False:
+                return 0.0, "unknown"
             bits = self._sip.grip_state if self._sip is not None else 0
             return _paddle_state(bits)
         info, arm = self.gripper_info, self._arm
@@ -122,40 +191,59 @@ class StateTracker:
             return fraction, "moving"
         return fraction, "open" if fraction >= 0.5 else "closed"
 
+    def _joints(self) -> tuple[tuple[float, ...], tuple[bool, ...], tuple[int, ...]]:
+        """(angles of joints 1-5, their motion bits, ticks of joints 1-6); zeros without an arm."""
+        arm, cal = self._arm, self.calibration
+        if arm is None or cal is None:
+            return (0.0,) * 5, (False,) * 5, (0,) * 6
+        joints = tuple(c.ticks_to_rad(t) for c, t in zip(cal, arm.positions, strict=False))
+        moving = tuple(arm.joint_moving(j) for j in range(1, 6))
+        return joints, moving, tuple(arm.positions)
+
     def observation(
         self, *, connected: bool, arm_settled: bool, counters: tuple[int, int, int]
     ) -> RobotObservation:
         """Snapshot; counters = (base_watchdog_trips, reconnects, rx_bad_packets)."""
         with self._lock:
-            sip, arm, cal = self._sip, self._arm, self.calibration
-            p = self._cfg.params
-            v, w, left, right = sip_velocities(sip, p) if sip else (0.0, 0.0, 0.0, 0.0)
-            ticks = arm.positions if arm else (0,) * 6
-            joints = (
-                tuple(c.ticks_to_rad(t) for c, t in zip(cal, ticks, strict=False))
-                if cal
-                else (0.0,) * 5
-            )
-            moving = tuple(arm.joint_moving(j) for j in range(1, 6)) if arm else (False,) * 5
+            sip, arm, sync, model = self._sip, self._arm, self.sync, self.model
+            v, w, left, right = sip_velocities(sip, self.params) if sip else (0.0, 0.0, 0.0, 0.0)
+            joints, moving, ticks = self._joints()
             fraction, gstate = self._gripper_reading()
-            sync = self.sync
+            range_mm = self.params.range_conv_mm
             return RobotObservation(
-                t=time.time(), t_state=self._sip_unix, connected=connected,
-                x_m=self._pose[0], y_m=self._pose[1], theta_rad=self._pose[2],
-                v_mps=v, omega_radps=w, left_mps=left, right_mps=right,
+                t=time.time(),
+                t_state=self._sip_unix,
+                connected=connected,
+                x_m=self._pose[0],
+                y_m=self._pose[1],
+                theta_rad=self._pose[2],
+                v_mps=v,
+                omega_radps=w,
+                left_mps=left,
+                right_mps=right,
                 battery_v=sip_battery_v(sip) if sip else 0.0,
                 motors_enabled=bool(sip and sip.motors_enabled),
                 stalled=bool(sip and sip.stall_bumpers & 0x0101),
-                sonar_m=tuple(self._sonar_m), joints_rad=joints, joints_moving=moving,
-                arm_ticks=tuple(ticks), arm_power=bool(arm and arm.power),
+                sonar_m=tuple(None if r is None else r * range_mm / 1000 for r in self._sonar_raw),
+                joints_rad=joints,
+                joints_moving=moving,
+                arm_ticks=ticks,
+                arm_power=bool(arm and arm.power),
                 arm_connected=bool(arm and arm.connected),
                 arm_ready=bool(arm and arm.power and arm_settled),
-                gripper_open_fraction=fraction, gripper_state=gstate,
+                gripper_open_fraction=fraction,
+                gripper_state=gstate,
                 grip_state_bits=sip.grip_state if sip else 0,
-                base_watchdog_trips=counters[0], reconnects=counters[1],
+                base_watchdog_trips=counters[0],
+                reconnects=counters[1],
                 rx_bad_packets=counters[2] + self.decode_errors,
-                robot_name=sync.name if sync else "", robot_subclass=sync.subclass if sync else "",
-            )  # fmt: skip
+                robot_name=sync.name if sync else "",
+                robot_subclass=sync.subclass if sync else "",
+                robot_model=model.model if model else "",
+                model_source=model.source if model else "",
+                has_arm=self.has_arm,
+                has_gripper=self.has_gripper,
+            )
 
 
 def _paddle_state(bits: int) -> tuple[float, GripperState]:

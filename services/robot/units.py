@@ -105,7 +105,9 @@ class Odometry:
 
     def __init__(self, params: RobotParams) -> None:
         """Start with no reading; the first SIP sets the pose from its raw values."""
-        self._p = params
+        # Replaceable between SIPs: the pose is kept in encoder units, so new factors convert
+        # the whole path, not only what follows.
+        self.params = params
         self._last: tuple[int, int] | None = None
         self._x_units = 0
         self._y_units = 0
@@ -123,8 +125,8 @@ class Odometry:
             self._x_units += diff15(x, self._last[0])
             self._y_units += diff15(y, self._last[1])
         self._last = (x, y)
-        mm = self._p.dist_conv_mm
-        theta = wrap_angle_rad(sip.th_raw * self._p.angle_conv_rad)
+        mm = self.params.dist_conv_mm
+        theta = wrap_angle_rad(sip.th_raw * self.params.angle_conv_rad)
         return self._x_units * mm / 1000, self._y_units * mm / 1000, theta
 
 

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from services.robot import commanding as c
 from services.robot.arcos import Cmd, decode_command, signed_byte, split_two_byte, unframe
 from services.robot.config import INVENTED_ARM_JOINTS, PioneerConfig
+from services.robot.models import MODELS
 from services.robot.robot import (
     ArmCommand,
     BaseCommand,
@@ -72,14 +73,15 @@ def test_base_velocity_on_the_wire_is_within_limits(v, w):
 
 
 @settings(max_examples=200)
-@given(left=ANY, right=ANY)
-def test_wheel_speeds_on_the_wire_are_within_speed_and_turn_limits(left, right):
-    sent, (out,) = c.wheels(WheelsCommand(left, right), CFG)
+@given(left=ANY, right=ANY, model=st.sampled_from(sorted(MODELS)))
+def test_wheel_speeds_on_the_wire_are_within_speed_and_turn_limits(left, right, model):
+    params = MODELS[model]
+    sent, (out,) = c.wheels(WheelsCommand(left, right), CFG, params)
     high, low = split_two_byte(wire_value(out.frame)[1] or 0)
-    div = CFG.params.vel2_divisor_mmps
+    div = params.vel2_divisor_mmps
     lw, rw = signed_byte(high) * div, signed_byte(low) * div
     assert abs(lw) <= CFG.max_speed_mps * 1000 and abs(rw) <= CFG.max_speed_mps * 1000
-    assert abs(rw - lw) / wheel_base_mm(CFG.params) <= CFG.max_omega_radps + 1e-9
+    assert abs(rw - lw) / wheel_base_mm(params) <= CFG.max_omega_radps + 1e-9
     assert (sent.left_mps, sent.right_mps) == (lw / 1000, rw / 1000)
 
 

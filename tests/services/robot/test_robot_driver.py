@@ -75,17 +75,19 @@ def test_only_joints_that_changed_are_sent():
         assert pos == [1, 2, 3, 4, 5, 5]
 
 
-def test_arm_moves_wait_for_the_servos_to_settle():
+def test_arm_moves_wait_for_the_servos_to_settle_and_are_answered_once_sent():
     cfg = fast_config(robot_type="sim", arm_power_settle_secs=0.4)
     with SimRobot(cfg) as robot:
-        sent = robot.send_action(ArmCommand((0.2, 0.0, 0.0, 0.0, 0.0)))
         assert not robot.get_observation().arm_ready
-        wait_for(robot, lambda o: o.joints_rad == sent.joints_rad and not any(o.joints_moving))
+        sent = robot.send_action(ArmCommand((0.2, 0.0, 0.0, 0.0, 0.0)))
+        # The answer waited for the move to go out, after the servos settled.
+        assert robot.get_observation().arm_ready
         with robot.sim_lock:
             log = list(robot.sim.log)
         power_at = next(t for t, c in log if c.cmd == Cmd.ARM_POWER and c.value == 1)
         first_pos = next(t for t, c in log if c.cmd == Cmd.ARM_POS)
         assert first_pos >= power_at + robot.sim.cfg.arm_power_settle_secs
+        wait_for(robot, lambda o: o.joints_rad == sent.joints_rad and not any(o.joints_moving))
 
 
 def test_idle_driver_pulses_inside_the_robot_watchdog():
