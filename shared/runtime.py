@@ -74,6 +74,7 @@ class ServiceRuntime:
         self._keys: list[str] = []
         self._started = time.monotonic()
         self._token: Any = None
+        self._extend_health: Callable[[Health], Health] = lambda common: common
 
     def add_queryable(
         self,
@@ -126,10 +127,20 @@ class ServiceRuntime:
         self._declared.append(self.session.declare_queryable(key, on_query))
         self._keys.append(key)
 
+    def extend_health(self, extend: Callable[[Health], Health]) -> None:
+        """Answer ``health/<service>`` with ``extend(common)``: a Health with the service's fields.
+
+        It runs on Zenoh's thread (health answers even while the worker pool is full), so it
+        must not block.
+        """
+        self._extend_health = extend
+
     def start(self) -> None:
         """Declare the health queryable and the liveliness token: the service is up."""
         health_key = keys.health(self.service)
-        self.add_queryable(health_key, Empty, lambda _req: self.health(), inline=True)
+        self.add_queryable(
+            health_key, Empty, lambda _req: self._extend_health(self.health()), inline=True
+        )
         self._token = self.session.liveliness().declare_token(keys.health(self.service))
 
     def health(self) -> Health:

@@ -13,6 +13,7 @@ import threading
 import time
 from collections.abc import Callable
 
+import msgspec
 import zenoh
 
 from services.robot.camera import camera_unavailable, simulated_frame
@@ -26,6 +27,8 @@ from shared.messages import (
     ArmCommand,
     BaseCommand,
     GripperCommand,
+    Health,
+    RobotHealth,
     RobotState,
     StopCommand,
 )
@@ -59,13 +62,44 @@ def state_message(obs: RobotObservation, seq: int) -> RobotState:
     )
 
 
+def robot_health(common: Health, obs: RobotObservation | None, *, gripper: str) -> RobotHealth:
+    """``health/robot``: the common health and what the robot said it is (obs None: no robot)."""
+    fields = msgspec.structs.asdict(common)
+    if obs is None:
+        return RobotHealth(**fields, gripper=gripper)
+    return RobotHealth(
+        **fields,
+        connected=obs.connected,
+        robot_name=obs.robot_name,
+        robot_subclass=obs.robot_subclass,
+        model=obs.robot_model,
+        model_source=obs.model_source,
+        has_arm=obs.has_arm,
+        gripper=gripper,
+        has_gripper=obs.has_gripper,
+    )
+
+
 def disconnected_state(seq: int) -> RobotState:
     """What ``robot/state`` says before the robot was ever reached."""
     return RobotState(
-        t=time.time(), seq=seq, connected=False, joints_rad=[0.0] * 5, joints_moving=[False] * 6,
-        gripper_open=0.0, gripper_state="unknown", x_m=0.0, y_m=0.0, theta_rad=0.0, v_mps=0.0,
-        omega_radps=0.0, battery_v=0.0, motors_enabled=False, arm_power=False, last_packet_t=0.0,
-    )  # fmt: skip
+        t=time.time(),
+        seq=seq,
+        connected=False,
+        joints_rad=[0.0] * 5,
+        joints_moving=[False] * 6,
+        gripper_open=0.0,
+        gripper_state="unknown",
+        x_m=0.0,
+        y_m=0.0,
+        theta_rad=0.0,
+        v_mps=0.0,
+        omega_radps=0.0,
+        battery_v=0.0,
+        motors_enabled=False,
+        arm_power=False,
+        last_packet_t=0.0,
+    )
 
 
 def run(
@@ -90,6 +124,13 @@ def run(
         runtime.add_queryable(keys.ROBOT_CMD_GRIPPER, GripperCommand, handlers.gripper)
         runtime.add_queryable(keys.ROBOT_CMD_BASE, BaseCommand, handlers.base)
         runtime.add_queryable(keys.ROBOT_CMD_STOP, StopCommand, handlers.stop, inline=True)
+
+        def health(common: Health) -> RobotHealth:
+            robot = handlers.robot
+            obs = robot.get_observation() if robot is not None else None
+            return robot_health(common, obs, gripper=cfg.robot.gripper)
+
+        runtime.extend_health(health)
         publisher = Publisher(session, keys.ROBOT_STATE)
         camera = Publisher(session, keys.ROBOT_CAMERA)
         halt = threading.Event()
@@ -146,8 +187,12 @@ def _connect(
         try:
             robot: Robot = open_robot(cfg.robot)
         except (ConnectionError, OSError) as exc:
-            log.warning("cannot reach the robot at %s (%s); retrying in %.1f s",
-                        cfg.robot.port_url, exc, delay)  # fmt: skip
+            log.warning(
+                "cannot reach the robot at %s (%s); retrying in %.1f s",
+                cfg.robot.port_url,
+                exc,
+                delay,
+            )
             halt.wait(delay)
             delay = min(delay * 2, cfg.robot.reconnect_backoff_max_secs)
             continue

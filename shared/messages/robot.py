@@ -9,7 +9,7 @@ from typing import Annotated, Literal
 
 import msgspec
 
-from shared.messages.common import Finite, Message, Request, Stamped
+from shared.messages.common import Finite, Health, Message, Request, Stamped
 
 ArmJoints = Annotated[list[Finite], msgspec.Meta(min_length=5, max_length=5)]
 
@@ -36,6 +36,27 @@ class RobotState(Stamped):
     arm_power: bool
     #: Unix time of the last packet from the robot, seconds.
     last_packet_t: float
+
+
+class RobotHealth(Health):
+    """Reply of ``health/robot``: the common health and what the connected robot says it is."""
+
+    #: The link is up and the robot answers.
+    connected: bool = False
+    #: The SYNC2 reply's robot name and subclass ('' before the first session).
+    robot_name: str = ""
+    robot_subclass: str = ""
+    #: The model whose conversion factors the driver uses ('' before the first session).
+    model: str = ""
+    #: ``robot`` (the robot named it), ``config`` (forced by configuration) or ``fallback``
+    #: (the robot named no model the driver knows; distances may be wrong).
+    model_source: str = ""
+    #: This session's ARMINFO described a Pioneer Arm.
+    has_arm: bool = False
+    #: The configured gripper (``arm``: the arm's fingers, ``paddle``: the paddle gripper)...
+    gripper: str = ""
+    #: ... and whether the robot has it (None: it has not said).
+    has_gripper: bool | None = None
 
 
 class CameraFrame(Stamped):
