@@ -1,4 +1,4 @@
-"""The ``imitate`` command: one console script over every service (DESIGN.md §4).
+"""The ``imitate`` command: one console script over every service (docs/architecture.md §5).
 
 This is the one module that knows all five services; it only parses flags and calls functions.
 """

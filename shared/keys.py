@@ -1,4 +1,4 @@
-"""Zenoh key expressions of the contract (DESIGN.md §3), the only place they are spelt out.
+"""Zenoh key expressions of the contract (docs/architecture.md §3.4), spelt out only here.
 
 Every service takes its keys as arguments whose defaults come from here, so a deployment can
 prefix or rename them without touching service code.

@@ -1,8 +1,8 @@
 """The Zenoh session factory: router, peer or client; endpoints; no multicast unless asked.
 
-Defaults avoid the known hangs (DESIGN.md §7): multicast scouting is off, so only explicit
-endpoints connect; a client waits for its router (``connect/timeout_ms: -1``) unless given a
-bound, so a compose container may start before zenohd.
+Defaults avoid the known hangs (docs/architecture.md §6.3): multicast scouting is off, so only
+explicit endpoints connect; a client waits for its router (``connect/timeout_ms: -1``) unless
+given a bound, so a compose container may start before zenohd.
 """
 
 from __future__ import annotations

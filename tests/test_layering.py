@@ -1,8 +1,9 @@
-"""The strict layers of DESIGN.md §2, checked on the source: who may import whom."""
+"""The strict layers of docs/architecture.md §2, checked on the source: who may import whom."""
 
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -64,3 +65,18 @@ def test_key_literals_live_in_shared_keys():
         text = path.read_text()
         found = {k for k in contract if f'"{k}"' in text or f"'{k}'" in text}
         assert not found, f"{path.relative_to(REPO)} spells out keys {found}; use shared.keys"
+
+
+def test_nothing_reaches_outside_the_repository():
+    # Spelt in pieces, so that this file does not match itself.
+    outside = ("IMITATE_" + "SHARED", "../" + "shared", "/work/" + "shared")
+    suffixes = {".py", ".md", ".toml", ".yml", ".json5", ".txt"}
+    texts = [REPO / name for name in ("Makefile", "Dockerfile", ".ci/run")]
+    for folder in ("services", "shared", "tests", "docs", "deploy"):
+        texts += [p for p in (REPO / folder).rglob("*") if p.suffix in suffixes]
+    texts += [p for p in REPO.glob("*") if p.suffix in suffixes]
+    # "../../shared" from a service's folder is the repository's own shared/.
+    pattern = re.compile("|".join(rf"(?<![./]){re.escape(word)}" for word in outside))
+    for path in texts:
+        found = pattern.findall(path.read_text(encoding="utf-8", errors="replace"))
+        assert not found, f"{path.relative_to(REPO)} reaches outside the repository: {found}"

@@ -1,8 +1,8 @@
 """Configuration of the movement library: segmentation, features, matching, templates, storage.
 
 Every threshold of the paper (eq. 24-26), the initial cluster sigma lambda and the choices that go
-beyond the paper are here, with defaults measured on /work/shared/data by the procedure in
-services/library/README.md ("How the defaults were chosen").
+beyond the paper are here, with defaults measured on the data sets of shared/data by the
+procedure in services/library/README.md ("How the defaults were chosen").
 """
 
 from __future__ import annotations

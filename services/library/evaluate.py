@@ -38,7 +38,7 @@ _K_FOLDS = 5
 
 @dataclass(frozen=True)
 class Sample:
-    """One labelled trajectory of a data set (JSON-lines format of DESIGN.md §4).
+    """One labelled trajectory of a data set (the JSON-lines format of docs/architecture.md §5.2).
 
     Attributes:
         label: class.

@@ -3,7 +3,7 @@
 A movement becomes a sequence of feature vectors ``[x, y, theta]`` (paper eq. 12): ``x, y`` are
 normalised positions and ``theta`` the direction of travel in radians. Two extractions exist:
 
-- ``"paper"``: eq. 13-16 read as DESIGN.md §5 decides. ``gamma_j = atan2(dy, dx)`` is the
+- ``"paper"``: eq. 13-16 read as docs/architecture.md §7 decides. ``gamma_j = atan2(dy, dx)`` is the
   direction of segment j, ``sign_j`` its sign (travel up or down); a feature is a point where the
   sign changes or where the unwrapped direction turns against the current slope (an inflection of
   the path). The two end points are always features.

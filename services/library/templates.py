@@ -1,6 +1,6 @@
 """Templates as sequences of clusters, their scores (eq. 22-26) and their incremental update.
 
-Reading of the paper fixed by DESIGN.md §5: a template has T clusters, a movement M features.
+The paper as docs/architecture.md §7 reads it: a template has T clusters, a movement M features.
 Given the DTW alignment path between the two:
 
 - DistCluster_j(f_i) (eq. 23) = exp(-|p_i - mu_j|^2 / (2 sigma_p,j^2) - dtheta^2 / (2 sigma_a,j^2)),

@@ -1,4 +1,4 @@
-"""ARCOS/P2OS packet framing, checksum and command arguments (spec/pioneer-arcos.md §1, §4, §5).
+"""ARCOS/P2OS packet framing, checksum and command arguments (docs/arcos.md §1, §4, §5).
 
 A packet on the wire is ``FA FB N <body> CHK_hi CHK_lo`` where ``body`` is the ID byte plus
 payload and ``N = len(body) + 2``. Everything here works on ``bytes`` and is free of I/O, so the
@@ -11,21 +11,22 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 HEADER = b"\xfa\xfb"
-# Spec §1.1: manuals disagree on the maximum (200 vs 249); 249 is the most a receiver must accept.
+# docs/arcos.md §1.1: the sources disagree on the maximum (200 vs 249); 249 is the most a
+# receiver must accept.
 MAX_COUNT = 249
 # Smallest legal byte count: the ID byte plus the two checksum bytes.
 MIN_COUNT = 3
 ARG_POSITIVE = 0x3B
 ARG_NEGATIVE = 0x1B
 ARG_STRING = 0x2B
-# Magnitudes are carried as an unsigned 16-bit value, LSB first (spec §9).
+# Magnitudes are carried as an unsigned 16-bit value, LSB first (docs/arcos.md §1.3).
 MAX_MAGNITUDE = 0xFFFF
-# ARIA refuses longer strings (spec §1.1).
+# ARIA refuses longer strings (docs/arcos.md §1.1).
 MAX_STRING = 199
 
 
 class Cmd(IntEnum):
-    """Client -> robot command numbers (spec §4 and §5.2)."""
+    """Client -> robot command numbers (docs/arcos.md §4 and §5.2)."""
 
     PULSE = 0
     OPEN = 1
@@ -80,7 +81,7 @@ SYNC2 = Cmd.CLOSE
 
 
 class PacketType(IntEnum):
-    """Robot -> client packet IDs (spec §2.2, §3)."""
+    """Robot -> client packet IDs (docs/arcos.md §2.2, §3)."""
 
     SYNC0 = 0x00
     SYNC1 = 0x01
@@ -102,7 +103,7 @@ SIP_TYPES = frozenset({0x30, 0x31, 0x32, 0x33, 0x34})
 
 
 def checksum(body: bytes) -> int:
-    """ARCOS checksum of a packet body (spec §1.2).
+    """ARCOS checksum of a packet body (docs/arcos.md §1.2).
 
     Args:
         body: the ID byte followed by the payload (the header and count are not covered).
@@ -176,7 +177,7 @@ def string_command(cmd: int, text: bytes, *, nul: bool = False) -> bytes:
 
 
 def pack_two_byte(high: int, low: int) -> int:
-    """Signed integer argument whose 16-bit pattern is ``high << 8 | low`` (spec §1.3).
+    """Signed integer argument whose 16-bit pattern is ``high << 8 | low`` (docs/arcos.md §1.3).
 
     Both halves are bytes; a signed half (VEL2 wheel speeds) is given as -128..127 and stored as
     its two's-complement byte. A pattern >= 0x8000 goes out as a negative number so that the
@@ -216,7 +217,7 @@ class DecodedCommand:
 
 
 def decode_command(body: bytes) -> DecodedCommand:
-    """Decode a command body (ID + argument bytes), tolerating the variants in spec §1.3.
+    """Decode a command body (ID + argument bytes), tolerating the variants in docs/arcos.md §1.3.
 
     Raises:
         ValueError: on an empty body or an argument that is cut short.
@@ -235,6 +236,6 @@ def decode_command(body: bytes) -> DecodedCommand:
     if tag == ARG_STRING:
         if len(arg) < 2 or len(arg) < 2 + arg[1]:
             raise ValueError(f"command {cmd}: string argument cut short ({arg.hex(' ')})")
-        # Trust the length byte and ignore trailing bytes such as ARIA's NUL (spec §1.3).
+        # Trust the length byte and ignore trailing bytes such as ARIA's NUL (docs/arcos.md §1.3).
         return DecodedCommand(cmd, text=bytes(arg[2 : 2 + arg[1]]))
     raise ValueError(f"command {cmd}: unknown argument type 0x{tag:02x}")

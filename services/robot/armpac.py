@@ -1,4 +1,4 @@
-"""Pioneer Arm packets: ARMpac (0xA0) and ARMINFOpac (0xA1), spec §5.3 (manual layout)."""
+"""Pioneer Arm packets: ARMpac (0xA0) and ARMINFOpac (0xA1), docs/arcos.md §5.3 (manual layout)."""
 
 from __future__ import annotations
 
@@ -79,7 +79,7 @@ class ArmInfo:
 
 
 def decode_arm_info(body: bytes) -> ArmInfo:
-    """Decode an ARMINFOpac body, six bytes per joint; trailing bytes are ignored (spec §5.3).
+    """Decode an ARMINFOpac body, six bytes a joint, trailing bytes ignored (docs/arcos.md §5.3).
 
     Raises:
         ValueError: on a wrong ID or a packet shorter than its joint count says.

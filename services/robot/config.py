@@ -1,8 +1,8 @@
 """Configuration of the robot service: driver, simulator and service settings.
 
 Plain frozen dataclasses, validated in ``__post_init__``; defaults are the safe choice. Units are
-in the field names. Numbers marked *invented* are not in any source (spec §5.4, §10 item 3): they
-are plausible values inside the documented ranges, used by the simulator only.
+in the field names. Numbers marked *invented* are not in any source (docs/arcos.md §5.4, §9
+item 3): they are plausible values inside the documented ranges, used by the simulator only.
 """
 
 from __future__ import annotations
@@ -35,7 +35,8 @@ __all__ = [
 
 # Invented ARMINFO values for the simulated Pioneer Arm (joints 1..6; 6 = gripper fingers).
 # Each: speed ms/tick, home, min, center, max, ticksPer90. Homes form a folded pose with the
-# gripper open; all inside spec §5.4's suggested ranges (min 0-40, max 215-255, 100-127/90°).
+# gripper open; all inside the ranges docs/arcos.md §5.4 gives (min 0-40, max 215-255,
+# 100-127 ticks per 90°).
 INVENTED_ARM_JOINTS: tuple[JointInfo, ...] = (
     JointInfo(speed=30, home=127, min=20, center=127, max=235, ticks_per_90=108),
     JointInfo(speed=30, home=60, min=30, center=127, max=225, ticks_per_90=104),
@@ -48,7 +49,7 @@ INVENTED_ARM_JOINTS: tuple[JointInfo, ...] = (
 
 @dataclass(frozen=True)
 class JointLimit:
-    """Allowed range of one arm joint, radians, in the schema's (KineCalc, spec §6.2) convention."""
+    """Allowed range of one arm joint, radians, in the schema's convention (docs/arcos.md §6.2)."""
 
     # Lowest angle the driver will command.
     lower_rad: float
@@ -86,7 +87,7 @@ class SimFaults:
 
 @dataclass(frozen=True)
 class SimConfig:
-    """The simulated Pioneer (a 2-DX unless `model` says) with its arm and gripper (spec §9)."""
+    """The simulated Pioneer (a 2-DX unless `model` says), arm and gripper (docs/arcos.md §8)."""
 
     # Seed of the simulator's own RNG (sonar noise, battery, garbage bytes).
     seed: int = 0
@@ -197,7 +198,7 @@ class PioneerConfig:
     max_alpha_radps2: float = math.radians(100)
     # Arm joint limits in radians, intersected with the ARMINFO tick limits.
     joint_limits_rad: tuple[JointLimit, ...] = field(default_factory=_default_joint_limits)
-    # Calibration ticks -> radians (spec §6.2): theta = sign * (t - center) * k - offset.
+    # Calibration ticks -> radians (docs/arcos.md §6.2): theta = sign * (t - center) * k - offset.
     joint_signs: tuple[int, ...] = (1, -1, -1, -1, -1)
     joint_offsets_rad: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)
     # Arm commands carry only joints whose target changed (saves the 9600-baud link); True

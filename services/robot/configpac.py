@@ -1,4 +1,4 @@
-"""CONFIGpac (0x20), the reply to CONFIG (spec §3.2), in ARIA's field order.
+"""CONFIGpac (0x20), the reply to CONFIG (docs/arcos.md §3.2), in ARIA's field order.
 
 An old P2OS sends only a prefix of the list, so every field is optional: decoding stops at the
 first field whose bytes are missing, and encoding stops at the first field that is None. The

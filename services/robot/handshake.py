@@ -1,4 +1,4 @@
-"""The SYNC0/SYNC1/SYNC2 handshake (spec §2.2) with retries and stale-session recovery.
+"""The SYNC0/SYNC1/SYNC2 handshake (docs/arcos.md §2.2) with retries and stale-session recovery.
 
 Works on any `PacketChannel`, so it is tested with a scripted channel and used unchanged by the
 driver. Rules followed: wait for each echo before the next SYNC; a SIP (or any other packet)

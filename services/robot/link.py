@@ -68,7 +68,7 @@ class Link(ABC):
 
 
 class ArcosProtocol(serial.threaded.Protocol):  # type: ignore[misc]
-    """Byte stream -> packet bodies, with the receiver state machine of spec §1.4."""
+    """Byte stream -> packet bodies, with the receiver state machine of docs/arcos.md §1.4."""
 
     def __init__(self, on_packet: PacketHandler, on_lost: LossHandler) -> None:
         """Handlers get packet bodies and a loss reason."""

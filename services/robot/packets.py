@@ -3,7 +3,7 @@
 Each packet type is a frozen dataclass holding the raw wire values (ticks, encoder units), with
 ``encode()`` returning the body (ID + payload) and a ``decode_*`` function for the inverse; the
 simulator uses the former, the driver the latter. Unit conversion lives in `units.py`.
-Layouts: spec/pioneer-arcos.md §2.2 (SYNC2), §3.1 (SIP), §7 (gripper), §2.7 (reset); the arm's
+Layouts: docs/arcos.md §2.2 (SYNC2), §3.1 (SIP), §7 (gripper), §2.7 (reset); the arm's
 packets are in `armpac.py`, CONFIGpac in `configpac.py`.
 """
 
@@ -20,7 +20,7 @@ from services.robot.configpac import ConfigPacket, decode_config
 _SIP_HEAD = struct.Struct("<HHhhhBHhHBB")
 _SONAR = struct.Struct("<BH")
 _SIP_TAIL = struct.Struct("<BBBBB")
-# Optional ARCOS-era fields after DIGOUT, read only while bytes remain (spec §3.1).
+# Optional ARCOS-era fields after DIGOUT, read only while bytes remain (docs/arcos.md §3.1).
 _SIP_OPTIONAL: tuple[tuple[str, str], ...] = (
     ("battery_x10", "<H"),
     ("charge_state", "<B"),

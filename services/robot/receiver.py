@@ -1,4 +1,4 @@
-"""Receiver state machine for ARCOS packets (spec §1.4), pure and byte-driven.
+"""Receiver state machine for ARCOS packets (docs/arcos.md §1.4), pure and byte-driven.
 
 It hunts for ``FA FB``, reads the count, waits for the rest, checks the checksum and hands out
 packet bodies. One deliberate difference from ARIA: when a checksum fails, ARIA throws away the
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from services.robot.arcos import HEADER, MAX_COUNT, MIN_COUNT, checksum
 
-# ARIA drops a packet when a gap longer than this occurs inside it (spec §1.4).
+# ARIA drops a packet when a gap longer than this occurs inside it (docs/arcos.md §1.4).
 DEFAULT_GAP_SECS = 0.1
 
 

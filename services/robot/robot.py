@@ -81,11 +81,11 @@ class StopCommand:
 
 @dataclass(frozen=True)
 class ArmModeCommand:
-    """Arm maintenance (spec §5.2).
+    """Arm maintenance (docs/arcos.md §5.2).
 
     "init" warm-resets the arm link, "home" sends all joints home, "park" homes them and then
     switches servo power off, "power_on" switches it on (moves wait while it settles). There is
-    no bare power-off: the arm would go limp and drop, so park instead (spec §5.2).
+    no bare power-off: the arm would go limp and drop, so park instead (docs/arcos.md §5.2).
     """
 
     mode: Literal["init", "home", "park", "power_on"]
@@ -114,7 +114,7 @@ class RobotObservation:
         arm_ticks: raw servo positions of joints 1..6. arm_power: servo power on;
         arm_connected: the arm controller answers; arm_ready: powered and settled.
         gripper_open_fraction: 0 closed .. 1 open; gripper_state: open/closed/moving/unknown.
-        grip_state_bits: the raw paddle-gripper state byte of the SIP (spec §7).
+        grip_state_bits: the raw paddle-gripper state byte of the SIP (docs/arcos.md §7).
         base_watchdog_trips: times the base watchdog stopped the robot.
         reconnects: successful reconnects after a drop. rx_bad_packets: packets dropped.
         robot_name, robot_subclass: from the SYNC2 reply.

@@ -33,7 +33,8 @@ from services.robot.units import JointCalibration
 
 log = logging.getLogger(__name__)
 
-# After ARM_INIT the firmware ignores arm moves for about 700 ms (spec §5.2); wait a bit longer.
+# After ARM_INIT the firmware ignores arm moves for about 700 ms (docs/arcos.md §5.2); wait a
+# bit longer.
 ARM_INIT_SECS = 0.8
 _ARM_MODES = {
     "init": ((Cmd.ARM_INIT, None), (Cmd.ARM_STATUS, 2), (Cmd.ARM_INFO, None)),

@@ -1,4 +1,4 @@
-"""Simulated Pioneer Arm controller (spec §5, checklist §9): joints 1..6 in servo ticks.
+"""Simulated Pioneer Arm controller (docs/arcos.md §5, §8): joints 1..6 in servo ticks.
 
 Pure state machine with an explicit clock: `command(...)` applies one ARM_* command at time
 `now_secs`, `step(dt_secs, now_secs)` moves the joints. Joint j moves one tick every SPEED[j]
@@ -44,7 +44,7 @@ class ArmSim:
         *,
         present: bool = True,
     ) -> None:
-        """Start connected, power off, joints at home (spec §9).
+        """Start connected, power off, joints at home (docs/arcos.md §8).
 
         Without an arm (`present` False) only the robot's arm server answers: ARMINFO says
         "No arm" with no joints, ARMpac says not connected, and every other command is ignored.
@@ -203,7 +203,7 @@ class ArmSim:
 
 
 class PaddleGripperSim:
-    """The 2-DOF Pioneer gripper (paddles + lift) of spec §7, positions as fractions."""
+    """The 2-DOF Pioneer gripper (paddles + lift) of docs/arcos.md §7, positions as fractions."""
 
     def __init__(
         self, paddle_travel_secs: float, lift_travel_secs: float, *, present: bool = True

@@ -1,4 +1,4 @@
-"""Simulated differential-drive base of a Pioneer 2-DX (spec §3.1, §4, checklist §9).
+"""Simulated differential-drive base of a Pioneer 2-DX (docs/arcos.md §3.1, §4, §8).
 
 Velocity (VEL/RVEL), wheel (VEL2), heading (HEAD/DHEAD) and distance (MOVE) modes, with the
 SETV/SETA/SETRV/SETRA limits applied to every change of speed. Units inside: mm, mm/s, rad,

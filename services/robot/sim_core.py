@@ -3,7 +3,8 @@
 `SimPioneer` is transport-free and clock-driven: `receive(body, now_secs)` handles one command
 packet and returns immediate replies; `advance(now_secs)` integrates the physics in fixed steps
 and returns the packets due (SIP every cycle, then ARMpac, ARMINFOpac, GRIPPERpac, CONFIGpac).
-Given a seed and the same command times it produces the same bytes. Checklist: spec §9.
+Given a seed and the same command times it produces the same bytes. What it models:
+docs/arcos.md §8.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ _BASE_MOTION = frozenset({
     Cmd.VEL, Cmd.RVEL, Cmd.ROTATE, Cmd.VEL2, Cmd.HEAD, Cmd.DHEAD, Cmd.DCHEAD, Cmd.MOVE,
 })  # fmt: skip
 _BASE_SETTINGS = frozenset({Cmd.SETV, Cmd.SETRV, Cmd.SETA, Cmd.SETRA, Cmd.SETO})
-# The simulated arm's own ticks -> angle convention (Player's, spec §6.2).
+# The simulated arm's own ticks -> angle convention (Player's, docs/arcos.md §6.2).
 _ARM_SIGNS = (1, -1, -1, -1, -1)
 # Fingers count as closed on an object below this opening fraction.
 GRIP_CLOSED_FRACTION = 0.5

@@ -21,7 +21,7 @@ from services.robot.sim_faults import WorldFaults, moved_fridge
 from services.robot.units import wrap_angle_rad
 from services.robot.world_config import WorldConfig
 
-# Pioneer Arm link lengths (spec §6.1) and the arm base mount in the robot frame.
+# Pioneer Arm link lengths (docs/arcos.md §6.1) and the arm base mount in the robot frame.
 A1_M, A2_M, D4_M, D6_M = 0.06875, 0.16, 0.13775, 0.11321
 ARM_MOUNT_M = (0.105, 0.0, 0.3185)
 # Front sonar ring of a p2dx: (x mm, y mm, heading deg) in the robot frame (ARIA p2dx.p).
@@ -35,7 +35,7 @@ Pose2 = tuple[float, float, float]
 
 
 def arm_tip_in_arm_base_m(theta_rad: tuple[float, ...]) -> Vec3:
-    """Gripper reference point of the Pioneer Arm (spec §6.2, sign-corrected y).
+    """Gripper reference point of the Pioneer Arm (docs/arcos.md §6.2, sign-corrected y).
 
     Args:
         theta_rad: (5,) joint angles, KineCalc convention (all zero = straight out, level).

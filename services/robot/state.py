@@ -247,7 +247,7 @@ class StateTracker:
 
 
 def _paddle_state(bits: int) -> tuple[float, GripperState]:
-    """Opening and state of the paddle gripper from the GRIP_STATE byte (spec §7)."""
+    """Opening and state of the paddle gripper from the GRIP_STATE byte (docs/arcos.md §7)."""
     is_open, is_closed = bool(bits & 0x01), bool(bits & 0x02)
     if bits & 0x04:
         return 0.5, "moving"

@@ -1,9 +1,10 @@
-"""Unit conversions: arm ticks <-> radians (spec §5.4, §6.2) and SIP odometry (spec §3.1).
+"""Unit conversions: arm ticks <-> radians and SIP odometry (docs/arcos.md §5.4, §6.2, §3.1).
 
-Joint angles are in the schema's convention (KineCalc "adjusted" angles of spec §6.2: all zero =
-arm straight out, level). With ARMINFO's center c and ticksPer90 for a joint and k = (pi/2) /
-ticksPer90, a calibration gives ``theta = sign * (ticks - c) * k - offset``. Player's mapping
-(spec §6.2, net effect) is signs (+1, -1, -1, -1, -1) with zero offsets, the default here.
+Joint angles are in the schema's convention (KineCalc "adjusted" angles of docs/arcos.md §6.2:
+all zero = arm straight out, level). With ARMINFO's center c and ticksPer90 for a joint and
+k = (pi/2) / ticksPer90, a calibration gives ``theta = sign * (ticks - c) * k - offset``.
+Player's mapping (docs/arcos.md §6.2, net effect) is signs (+1, -1, -1, -1, -1) with zero
+offsets, the default here.
 """
 
 from __future__ import annotations
@@ -62,7 +63,7 @@ def arm_calibration(
 
 
 def aria_degrees(ticks: int, info: JointInfo, joint: int) -> int:
-    """ARIA's whole-degree reading of a joint (spec §5.4), sign flipped for joints 1-3."""
+    """ARIA's whole-degree reading of a joint (docs/arcos.md §5.4), sign flipped for joints 1-3."""
     deg = round((ticks - info.center) * 90 / info.ticks_per_90)
     return -deg if joint <= 3 else deg
 
@@ -91,7 +92,7 @@ def signed15(value: int) -> int:
 
 
 def diff15(new: int, old: int) -> int:
-    """Change between two 15-bit positions across the roll-over (spec §3.1)."""
+    """Change between two 15-bit positions across the roll-over (docs/arcos.md §3.1)."""
     d = (new & 0x7FFF) - (old & 0x7FFF)
     if d > 0x1000:
         d -= 0x8000

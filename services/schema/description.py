@@ -29,7 +29,7 @@ class DescriptionError(ValueError):
 
 @dataclass(frozen=True)
 class TickCalibration:
-    """Servo ticks <-> radians for one joint (spec pioneer-arcos §5.4, §6.2).
+    """Servo ticks <-> radians for one joint (docs/arcos.md §5.4, §6.2).
 
     ``angle_rad = sign * (ticks - center_ticks) * (pi / 2) / ticks_per_90``.
     """

@@ -28,7 +28,7 @@ from typing import Literal
 
 MARKER_NAMES = ("head", "neck", "shoulder", "elbow", "wrist")
 OBJECT_NAMES = ("fridge_handle", "cylinder")
-# Pioneer Arm reach from the base-rotation axis, a1 + a2 + d4 + d6 (spec/pioneer-arcos.md §6.1).
+# Pioneer Arm reach from the base-rotation axis, a1 + a2 + d4 + d6 (docs/arcos.md §6.1).
 PIONEER_ARM_REACH_M = 0.4797
 
 

@@ -1,4 +1,4 @@
-"""Typed messages of the Zenoh contract (DESIGN.md §3), one module per service family."""
+"""Typed messages of the Zenoh contract (docs/architecture.md §3), one module per service family."""
 
 from __future__ import annotations
 

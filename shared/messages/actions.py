@@ -1,7 +1,8 @@
 """Messages of the planner: ``actions/plan|learn|execute|status``, the complex-action library.
 
-A state is a mapping from ``object.property`` names to values (DESIGN: stage 3): enumerable
-(``true``, ``"open"``) or measurable (numbers, with the unit in the name: ``distance_m``).
+A state is a mapping from ``object.property`` names to values (docs/architecture.md §1, stage
+3): enumerable (``true``, ``"open"``) or measurable (numbers, with the unit in the name:
+``distance_m``).
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ UnixTime = Annotated[float, msgspec.Meta(ge=0.0, le=1e11)]
 #: A label a client may give (movement names, action names): short, printable, one key chunk.
 Label = Annotated[str, msgspec.Meta(min_length=1, max_length=64, pattern=r"^[^/*$#?\s]+$")]
 
-#: Values of an abstract state variable (DESIGN.md §1, stage 3).
+#: Values of an abstract state variable (docs/architecture.md §1, stage 3).
 StateValue = bool | int | float | str
 
 

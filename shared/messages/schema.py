@@ -92,7 +92,7 @@ class PathReply(Message):
 
 
 class TickInfo(Message):
-    """How a joint's radians map to the arm's 8-bit servo ticks (spec §5.4)."""
+    """How a joint's radians map to the arm's 8-bit servo ticks (docs/arcos.md §5.4)."""
 
     center: float
     per_90: float

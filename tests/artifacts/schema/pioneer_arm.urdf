@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- The Pioneer Arm written the URDF way (joint axes of spec pioneer-arcos §5.1, KineCalc angle
+<!-- The Pioneer Arm written the URDF way (joint axes of docs/arcos.md §5.1, KineCalc angle
      signs of §6.2), independently of the DH table in services/schema/pioneer_arm.toml; the
      tests check that both give the same FK. -->
 <robot name="pioneer_arm_urdf">

@@ -67,7 +67,7 @@ def test_over_long_strings_are_refused():
 
 
 def test_a_bare_positive_tag_is_tolerated_as_no_argument():
-    # ROS-p2os sends SETO as ID + 0x3B with no value bytes (spec §4).
+    # ROS-p2os sends SETO as ID + 0x3B with no value bytes (docs/arcos.md §4).
     assert decode_command(bytes([Cmd.SETO, 0x3B])) == DecodedCommand(Cmd.SETO)
 
 

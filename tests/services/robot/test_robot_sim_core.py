@@ -1,4 +1,4 @@
-"""The simulator core against the checklist of spec §9, on a simulated clock."""
+"""The simulator core against docs/arcos.md §8, on a simulated clock."""
 
 from __future__ import annotations
 

@@ -25,7 +25,7 @@ JOINT = JointInfo(speed=30, home=60, min=30, center=127, max=225, ticks_per_90=1
 
 
 def test_player_convention_signs():
-    # Spec §6.2: theta1 = +(t - c) k, theta2..5 = -(t - c) k.
+    # docs/arcos.md §6.2: theta1 = +(t - c) k, theta2..5 = -(t - c) k.
     up = JointCalibration(JOINT, sign=1)
     down = JointCalibration(JOINT, sign=-1)
     assert math.isclose(up.ticks_to_rad(127 + 104), math.pi / 2)

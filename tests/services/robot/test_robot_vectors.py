@@ -1,4 +1,4 @@
-"""Every vector of shared/vectors/arcos.json encodes and decodes byte for byte."""
+"""Every vector of vectors/arcos.json (docs/arcos.md §10) encodes and decodes byte for byte."""
 
 from __future__ import annotations
 

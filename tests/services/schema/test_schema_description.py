@@ -37,7 +37,7 @@ def test_default_is_the_pioneer_arm(pioneer):
 
 
 def test_ticks_follow_the_spec_signs_and_clamp(pioneer):
-    # Spec §6.2: q1 = +(t1 - c) k, q2..q5 = -(t - c) k, k = (pi/2) / ticks_per_90.
+    # docs/arcos.md §6.2: q1 = +(t1 - c) k, q2..q5 = -(t - c) k, k = (pi/2) / ticks_per_90.
     q = ticks_to_radians(pioneer, [227, 227, 27, 127, 127])
     k = (math.pi / 2) / 127
     assert q == pytest.approx([100 * k, -100 * k, 100 * k, 0.0, 0.0])

@@ -24,7 +24,7 @@ A1, A2, D4, D6 = 0.06875, 0.16, 0.13775, 0.11321
 
 
 def closed_form(q):
-    """Spec pioneer-arcos §6.2, with the y components as derived there (not KineCalc's sign)."""
+    """docs/arcos.md §6.2, with the y components as derived there (not KineCalc's sign)."""
     t1, t2, t3, t4, t5 = q
     c1, s1 = math.cos(t1), math.sin(t1)
     c23, s23 = math.cos(t2 + t3), math.sin(t2 + t3)
