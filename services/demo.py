@@ -118,9 +118,16 @@ def run_demo(cfg: DemoConfig) -> DemoSummary:
     summary = DemoSummary()
     # The demonstration plays once every other service is up, so none of them misses it.
     others = [name for name in available_services() if name != "vision"]
-    vision_args = ["--num-frames", str(LOOPS * cfg.demo_frames),
-                   "--cfg", f"demo_letter:{cfg.letter}", "--cfg", f"demo_frames:{cfg.demo_frames}",
-                   "--cfg", f"start_after:{','.join(others)}"]  # fmt: skip
+    vision_args = [
+        "--num-frames",
+        str(LOOPS * cfg.demo_frames),
+        "--cfg",
+        f"demo_letter:{cfg.letter}",
+        "--cfg",
+        f"demo_frames:{cfg.demo_frames}",
+        "--cfg",
+        f"start_after:{','.join(others)}",
+    ]
     try:
         with demo_stack(rerun=cfg.rerun, data_dir=cfg.data_dir, vision_args=vision_args) as stack:
             summary.add(f"stack up on {stack.endpoint}: {', '.join(available_services())}")
@@ -243,8 +250,10 @@ def _schema(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
     ms = 1000 * (time.perf_counter() - started) / (3 * cfg.ik_trials)
     summary.values["ik_success"] = reached / cfg.ik_trials
     summary.add(f"  {info['name']}: {info['n_joints']} joints, reach {info['reach_m']:.3f} m")
-    summary.add(f"  FK->IK->FK over Zenoh: {reached}/{cfg.ik_trials} reached, median error "
-                f"{1000 * float(np.median(errors)):.3f} mm, {ms:.2f} ms per query")  # fmt: skip
+    summary.add(
+        f"  FK->IK->FK over Zenoh: {reached}/{cfg.ik_trials} reached, median error "
+        f"{1000 * float(np.median(errors)):.3f} mm, {ms:.2f} ms per query"
+    )
 
 
 def _learn(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
@@ -279,8 +288,10 @@ def _recognise(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
     reply = client.ask(keys.LIBRARY_CLASSIFY, {"points": points})
     label = reply["label"]
     summary.values["recognised"] = label
-    summary.add(f"  the demonstrator wrote {cfg.letter!r}; the library says {label!r} "
-                f"(novel={reply['novel']})")  # fmt: skip
+    summary.add(
+        f"  the demonstrator wrote {cfg.letter!r}; the library says {label!r} "
+        f"(novel={reply['novel']})"
+    )
     if label is None:
         raise DemoError("the watched movement was not recognised")
     watch = summary.values.get("watch")
