@@ -44,6 +44,25 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     )
     sim.add_argument("--duration-secs", type=float, help="stop after this long")
     sim.set_defaults(func=_sim)
+    check = sub.add_parser(
+        "odometry-check",
+        help="drive 0.2 m/s for 2 s on each simulated model: reported distance vs. the truth",
+        description="For each model the simulator is started as that model on a free TCP port, "
+        "the driver connects over socket:// and drives 0.2 m/s for 2 s of the robot's clock; "
+        "prints the reported, expected (0.2 m/s x the robot's time between VEL and STOP) and "
+        "true distances. Exit code 1 when one is off by more than 0.02 m.",
+    )
+    check.add_argument("--models", help="comma-separated models (default: every one)")
+    check.add_argument("--json", action="store_true", help="one JSON object per model")
+    check.set_defaults(func=_odometry_check)
+
+
+def _odometry_check(args: argparse.Namespace) -> int:
+    from services.robot.models import MODELS
+    from services.robot.odometry_check import report
+
+    names = args.models.split(",") if args.models else list(MODELS)
+    return report([n.strip() for n in names if n.strip()], as_json=args.json)
 
 
 def sim_config(args: argparse.Namespace) -> SimConfig:

@@ -97,10 +97,12 @@ class SimConfig:
     robot_name: str = "imitate-sim"
     robot_class: str = "Pioneer"
     robot_subclass: str | None = None
-    # The robot carries a Pioneer Arm (False: ARMINFO says "No arm", 0 joints; arm commands
-    # are ignored) and a paddle gripper (False: CONFIGpac HasGripper 0; GRIPPER is ignored).
+    # The robot carries a Pioneer Arm (False: no arm server, arm commands get no answer) and a
+    # paddle gripper (False: CONFIGpac says HasGripper 0 and GRIPPER is ignored).
     has_arm: bool = True
     has_gripper: bool = True
+    # CONFIG is answered with a CONFIGpac (False: no answer, as from an old P2OS).
+    answers_config: bool = True
     # Time between SIPs (the ARCOS cycle).
     sip_cycle_secs: float = 0.1
     # Fixed integration step of the base, arm and world.

@@ -287,7 +287,7 @@ class ArcosRobot(Robot):
         log.warning("%s: %s; reconnecting", self.name, reason)
         if link is not None:
             link.close()
-        self._backoff.failed(time.monotonic())
+        self._backoff.failed(time.monotonic(), attempt=False)
 
     def _retry(self) -> None:
         try:

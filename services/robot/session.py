@@ -16,9 +16,10 @@ from services.robot.config import PioneerConfig
 from services.robot.link import Link
 from services.robot.state import StateTracker
 
-# Wait for ARMINFO or CONFIGpac before asking again, seconds (the robot answers on its next
-# cycle; one that never answers CONFIG costs two waits, as ARIA carries on after about 1 s).
-ARM_INFO_WAIT_SECS = 0.5
+# Wait for ARMINFO or CONFIGpac before asking again, seconds: the robot answers on its next
+# cycle. ARIA waits 300 ms for ARMINFO; a robot that never answers CONFIG costs two waits, as
+# ARIA carries on after about 1 s.
+ARM_INFO_WAIT_SECS = 0.3
 CONFIG_WAIT_SECS = 0.5
 # Added to the arm's settling time for the transport's latency, seconds.
 SETTLE_MARGIN_SECS = 0.1
@@ -64,10 +65,13 @@ class Backoff:
         self.attempts = 0
         self.next_at = 0.0
 
-    def failed(self, now_secs: float) -> float:
-        """An attempt failed (or the link just dropped): schedule the next one; returns the wait."""
+    def failed(self, now_secs: float, *, attempt: bool = True) -> float:
+        """An attempt failed (attempt False: the link just dropped): schedule the next one.
+
+        Returns the wait until then, seconds; `attempts` counts the failed attempts.
+        """
         wait = self._delay
-        self.attempts += 1
+        self.attempts += int(attempt)
         self.next_at = now_secs + wait
         self._delay = min(self._delay * 2, self._max)
         return wait

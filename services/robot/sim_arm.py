@@ -46,8 +46,8 @@ class ArmSim:
     ) -> None:
         """Start connected, power off, joints at home (docs/arcos.md §8).
 
-        Without an arm (`present` False) only the robot's arm server answers: ARMINFO says
-        "No arm" with no joints, ARMpac says not connected, and every other command is ignored.
+        Without an arm (`present` False) nothing answers: every arm command is ignored and no
+        ARMpac or ARMINFOpac is ever sent, as on a robot whose firmware has no arm server.
         """
         self.present = present
         self.joints = joints
@@ -73,7 +73,7 @@ class ArmSim:
 
     def info(self) -> ArmInfo:
         """The ARMINFOpac this controller reports."""
-        return ArmInfo(self.version, self.joints) if self.present else ArmInfo("No arm", ())
+        return ArmInfo(self.version, self.joints)
 
     def packet(self) -> ArmPacket:
         """The ARMpac for the current state."""
@@ -88,8 +88,9 @@ class ArmSim:
 
     def command(self, cmd: int, value: int | None, now_secs: float) -> None:
         """Apply one arm command (70..81); anything else is ignored."""
-        busy = now_secs < self._init_until or not self.present
-        if busy and cmd not in _ALLOWED_DURING_INIT:
+        if not self.present:
+            return
+        if now_secs < self._init_until and cmd not in _ALLOWED_DURING_INIT:
             return
         self._last_cmd_at = now_secs
         handlers: dict[int, Callable[[int, float], None]] = {

@@ -153,7 +153,7 @@ class SimPioneer:
         elif cmd == Cmd.SONAR:
             self.sonar_on = bool(value)
         elif cmd == Cmd.CONFIG:
-            self._config_pending = True
+            self._config_pending = self.cfg.answers_config
         elif Cmd.ARM_INFO <= cmd <= Cmd.ARM_GRIPPARK:
             self.arm.command(cmd, value, self.now_secs)
         elif cmd == Cmd.GRIPPER:

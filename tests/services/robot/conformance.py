@@ -1,19 +1,26 @@
 """One conformance checker for every `Robot` implementation (cf. Gymnasium's check_env).
 
-Each check takes a `Harness`: a connected-or-not robot plus a way to cut its link. The checks
-wait with bounded loops on observations; none asserts a duration.
+Each check takes a `Harness`: a connected-or-not robot, ways to cut its link, and the simulator
+at the far end (whose log and pose are the truth the checks compare with). The checks wait with
+bounded loops on observations; none asserts a duration.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import math
+import re
+import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import pytest
 
+from services.robot.arcos import Cmd
+from services.robot.config import SimConfig
+from services.robot.odometry_check import TOLERANCE_M, DriveResult, drive_straight
 from services.robot.robot import (
     ArmCommand,
     BaseCommand,
@@ -23,18 +30,32 @@ from services.robot.robot import (
     RobotObservation,
     StopCommand,
 )
+from services.robot.sender import DeviceUnavailableError
+from services.robot.sim_core import SimPioneer
 
 GRIPPER_STATES = {"open", "closed", "moving", "unknown"}
+# Arm commands the driver sends only to a robot whose ARMINFO described an arm.
+ARM_BRING_UP = {Cmd.ARM_POWER, Cmd.ARM_SPEED, Cmd.ARM_AUTOPARK, Cmd.ARM_GRIPPARK, Cmd.ARM_POS}
 
 
 @dataclass
 class Harness:
-    """A robot under test, its speed limits and a function that cuts its link once."""
+    """A robot under test, its speed limits, its link's faults and the simulator behind it.
+
+    `drop_link` cuts the link once; `unplug` keeps every reconnect failing until `replug`;
+    `swap` plugs another simulated robot into the same port (None where it cannot).
+    `sim()` is the simulator now at the far end, guarded by `sim_lock()`.
+    """
 
     robot: Robot
     drop_link: Callable[[], None]
     max_speed_mps: float
     max_omega_radps: float
+    sim: Callable[[], SimPioneer]
+    sim_lock: Callable[[], threading.RLock]
+    unplug: Callable[[], None]
+    replug: Callable[[], None]
+    swap: Callable[[SimConfig], None] | None = None
 
 
 def wait_for(
@@ -164,6 +185,165 @@ def check_reconnect(h: Harness) -> None:
     # After a drop the base is not driven again until someone asks.
     wait_for(r, lambda o: abs(o.v_mps) < 1e-3 and o.t_state is not None and o.t_state > back.t)
     assert isinstance(r.send_action(BaseCommand(0.0, 0.1)), BaseCommand)
+    r.disconnect()
+
+
+def drive(h: Harness, *, drive_secs: float = 2.0) -> DriveResult:
+    """0.2 m/s for 2 s of the robot's clock: the reported distance is what the robot drove."""
+    result = drive_straight(h.robot, h.sim, h.sim_lock(), drive_secs=drive_secs)
+    with h.sim_lock():
+        model = h.sim().cfg.model
+    assert result.model == model
+    assert abs(result.reported_m - result.expected_m) <= TOLERANCE_M, result
+    assert abs(result.reported_m - result.true_m) <= TOLERANCE_M / 2, result
+    return result
+
+
+def check_odometry(h: Harness) -> None:
+    h.robot.connect()
+    drive(h)
+    h.robot.disconnect()
+
+
+class _Messages(logging.Handler):
+    def __init__(self) -> None:
+        super().__init__(logging.INFO)
+        self.lines: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.lines.append(record.getMessage())
+
+
+def _failed_attempts(robot: Robot) -> int:
+    status = getattr(robot, "link_status", lambda: "")()
+    found = re.search(r"failed attempts so far: (\d+)", status)
+    return int(found.group(1)) if found else 0
+
+
+def check_failed_reconnects_are_logged(h: Harness) -> None:
+    r = h.robot
+    logger, seen = logging.getLogger("services.robot.driver"), _Messages()
+    level = logger.level
+    logger.addHandler(seen)
+    logger.setLevel(logging.INFO)
+    try:
+        r.connect()
+        h.unplug()
+        wait_for(r, lambda _o: _failed_attempts(r) >= 3, timeout_secs=10.0)
+        failed = [line for line in seen.lines if "reconnect attempt" in line]
+        # The first failure is said at once, with its reason and the wait before the next;
+        # the next ones fall inside reconnect_log_interval_secs and are held back.
+        assert len(failed) == 1, seen.lines
+        assert re.search(r"attempt 1 to .+ failed: .+; next attempt in \d+\.\d+ s", failed[0])
+        h.replug()
+        wait_for(r, lambda o: o.connected, timeout_secs=10.0)
+        after = [re.search(r"reconnected after (\d+) failed", line) for line in seen.lines]
+        assert [int(m.group(1)) >= 3 for m in after if m] == [True], seen.lines
+    finally:
+        logger.removeHandler(seen)
+        logger.setLevel(level)
+        r.disconnect()
+
+
+def _commands(sim: SimPioneer, lock: threading.RLock) -> set[int]:
+    with lock:
+        return {c.cmd for _, c in sim.log}
+
+
+def _is_bare_p2de(h: Harness, o: RobotObservation, *, has_gripper: bool | None = False) -> bool:
+    """Connected to a p2de without an arm, and nothing else is said (has_gripper None: the
+    robot sent no CONFIGpac, so nothing says whether it has a gripper)."""
+    return (
+        o.connected
+        and (o.robot_model, o.model_source, o.robot_subclass) == ("p2de", "robot", "p2de")
+        and (o.has_arm, o.has_gripper) == (False, has_gripper)
+        and not (o.arm_connected or o.arm_power)
+        and o.joints_rad == (0.0,) * 5
+        and o.arm_ticks == (0,) * 6
+        and o.gripper_state == "unknown"
+        and h.robot.joint_limits_rad() == ((-math.pi / 2, math.pi / 2),) * 5
+    )
+
+
+def _refuses_arm(r: Robot) -> None:
+    with pytest.raises(DeviceUnavailableError, match="ARMINFO"):
+        r.send_action(ArmCommand((0.1, 0.2, -0.2, 0.0, 0.1)))
+
+
+def _refuses_gripper(r: Robot) -> None:
+    with pytest.raises(DeviceUnavailableError, match="CONFIGpac"):
+        r.send_action(GripperCommand(0.0))
+
+
+def _held_move_is_not_answered_as_sent(h: Harness, bare: SimConfig) -> None:
+    """An arm move held while the servos settle, then the robot is swapped: it is not sent."""
+    r, outcome, calling = h.robot, [], threading.Event()
+    full = h.sim()
+
+    def move() -> None:
+        calling.set()
+        try:
+            outcome.append(r.send_action(ArmCommand((0.3, 0.2, -0.2, 0.0, 0.1))))
+        except DeviceNotConnectedError as exc:
+            outcome.append(exc)
+
+    thread = threading.Thread(target=move)
+    thread.start()
+    calling.wait(5.0)
+    assert h.swap is not None
+    h.swap(bare)
+    thread.join(10.0)
+    assert len(outcome) == 1 and isinstance(outcome[0], DeviceNotConnectedError), outcome
+    assert "was not sent" in str(outcome[0])
+    assert Cmd.ARM_POS not in _commands(full, h.sim_lock())
+
+
+def _swapped(h: Harness, cfg: SimConfig) -> RobotObservation:
+    """Swap the robot at the far end; the first observation connected to the new one."""
+    assert h.swap is not None
+    before = h.robot.get_observation().reconnects
+    h.swap(cfg)
+    return wait_for(h.robot, lambda o: o.connected and o.reconnects > before, timeout_secs=10.0)
+
+
+def check_reconnect_to_another_robot(h: Harness) -> None:
+    """A p2de without arm and gripper, then a p2dx with both, on one port (paddle gripper).
+
+    The arm-less robots answer no arm command, so stale ARMINFO would show; the last p2de
+    answers no CONFIG either, so a stale CONFIGpac would.
+    """
+    r = h.robot
+    with h.sim_lock():
+        bare = h.sim().cfg
+    full = replace(bare, model="p2dx", has_arm=True, has_gripper=True)
+    r.connect()
+    wait_for(r, lambda o: _is_bare_p2de(h, o))
+    _refuses_arm(r)
+    _refuses_gripper(r)
+    drive(h)
+    assert not ARM_BRING_UP & _commands(h.sim(), h.sim_lock())
+    o = _swapped(h, full)
+    assert (o.robot_model, o.robot_subclass, o.has_arm, o.has_gripper) == (
+        "p2dx",
+        "p2dx",
+        True,
+        True,
+    )
+    wait_for(r, lambda o: o.arm_ready and o.arm_connected)
+    sent = r.send_action(ArmCommand((0.2, 0.3, -0.2, 0.1, 0.3)))
+    assert isinstance(sent, ArmCommand)
+    wait_for(r, lambda o: o.joints_rad == sent.joints_rad and not any(o.joints_moving))
+    assert r.send_action(GripperCommand(0.0)) == GripperCommand(0.0)
+    wait_for(r, lambda o: o.gripper_state == "closed")
+    # Shorter than the p2de's drive (a p2dx's factors are the defaults the other checks use).
+    drive(h, drive_secs=0.5)
+    # A fresh p2dx: its start-up is under way when the move comes, and it is gone before that
+    # ends; the p2de that follows shows nothing of either p2dx.
+    assert _swapped(h, full).robot_model == "p2dx"
+    _held_move_is_not_answered_as_sent(h, replace(bare, answers_config=False))
+    wait_for(r, lambda o: _is_bare_p2de(h, o, has_gripper=None), timeout_secs=10.0)
+    _refuses_arm(r)
+    assert not ARM_BRING_UP & _commands(h.sim(), h.sim_lock())
     r.disconnect()
 
 

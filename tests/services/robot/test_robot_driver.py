@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import socket
+import threading
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -21,7 +23,9 @@ from services.robot.robot import (
     StopCommand,
     WheelsCommand,
 )
+from services.robot.sender import NotSentError
 from services.robot.sim_robot import SimRobot
+from services.robot.simulator import start_simulator
 from tests.services.robot.conformance import wait_for
 from tests.services.robot.conftest import FAST_SIM, fast_config
 
@@ -88,6 +92,48 @@ def test_arm_moves_wait_for_the_servos_to_settle_and_are_answered_once_sent():
         first_pos = next(t for t, c in log if c.cmd == Cmd.ARM_POS)
         assert first_pos >= power_at + robot.sim.cfg.arm_power_settle_secs
         wait_for(robot, lambda o: o.joints_rad == sent.joints_rad and not any(o.joints_moving))
+
+
+def test_a_held_move_that_a_stop_cancels_is_not_answered_as_sent():
+    with SimRobot(fast_config(robot_type="sim", arm_power_settle_secs=1.0)) as robot:
+        outcome: list[object] = []
+        calling = threading.Event()
+
+        def move() -> None:
+            calling.set()
+            try:
+                outcome.append(robot.send_action(ArmCommand((0.2, 0.0, 0.0, 0.0, 0.0))))
+            except NotSentError as exc:
+                outcome.append(exc)
+
+        thread = threading.Thread(target=move)
+        thread.start()
+        calling.wait(5.0)
+        robot.send_action(StopCommand())
+        thread.join(5.0)
+        assert len(outcome) == 1 and isinstance(outcome[0], NotSentError), outcome
+        assert "a stop cancelled it" in str(outcome[0])
+        assert Cmd.ARM_POS not in [c.cmd for c in logged(robot)]
+
+
+def test_a_robot_naming_an_unknown_model_gets_the_fallback_and_a_warning(caplog):
+    caplog.set_level(logging.INFO, logger="services.robot.driver")
+    server = start_simulator(replace(FAST_SIM, robot_subclass="p9zz"))
+    robot = PioneerRobot(fast_config(), url=server.url)
+    try:
+        robot.connect()
+        obs = robot.get_observation()
+        assert (obs.robot_subclass, obs.robot_model, obs.model_source) == (
+            "p9zz",
+            "p2dx",
+            "fallback",
+        )
+    finally:
+        robot.close()
+        server.close()
+    said = {r.levelname: r.getMessage() for r in caplog.records}
+    assert "model p2dx (fallback; the robot says p9zz), arm: yes, arm gripper: yes" in said["INFO"]
+    assert "names 'p9zz', which is not in the model table" in said["WARNING"]
 
 
 def test_idle_driver_pulses_inside_the_robot_watchdog():

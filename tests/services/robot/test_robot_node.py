@@ -9,10 +9,10 @@ from collections.abc import Callable
 import msgspec
 import pytest
 
-from services.robot.config import PioneerConfig, RobotServiceConfig
+from services.robot.config import PioneerConfig, RobotServiceConfig, SimConfig
 from services.robot.node import run
 from shared import keys
-from shared.messages import RobotState
+from shared.messages import RobotHealth, RobotState
 from shared.session import client_config
 from tests.conftest import free_port
 from tests.fakes.zenoh_client import ask, ask_raw, wait_for_tokens
@@ -72,9 +72,21 @@ def robot_service(router_endpoint, client):
         thread.join(10)
 
 
+def robot_health(client) -> RobotHealth:
+    return msgspec.convert(ask(client, keys.health("robot")), RobotHealth)
+
+
 def test_a_joint_command_converges_in_robot_state(robot_service, client):
     watch = robot_service()
     watch.wait(lambda s: s.connected, 20)
+    health = robot_health(client)
+    assert (health.service, health.connected, health.model, health.model_source) == (
+        "robot",
+        True,
+        "p2dx",
+        "robot",
+    )
+    assert (health.has_arm, health.gripper, health.has_gripper) == (True, "arm", True)
     target = [0.3, 0.2, -0.25, 0.1, 0.4]
     sent = ask(client, keys.ROBOT_CMD_ARM, {"joints_rad": target})
     assert sent["clamped"] is False
@@ -139,3 +151,18 @@ def test_without_a_robot_state_says_disconnected_and_commands_are_unreachable(
     kind, body = ask_raw(client, keys.ROBOT_CMD_ARM, {"joints_rad": [0, 0, 0, 0, 0]})
     assert (kind, body["error"]) == ("err", "unreachable")
     assert ask(client, "health/robot")["service"] == "robot"
+
+
+def test_a_robot_without_arm_and_gripper_refuses_them_and_health_says_what_it_is(
+    robot_service, client
+):
+    bare = SimConfig(model="p2de", has_arm=False, has_gripper=False, arm_power_settle_secs=0.2)
+    watch = robot_service(RobotServiceConfig(robot=PioneerConfig(gripper="paddle", sim=bare)))
+    watch.wait(lambda s: s.connected, 20)
+    health = robot_health(client)
+    assert (health.robot_subclass, health.model, health.model_source) == ("p2de", "p2de", "robot")
+    assert (health.has_arm, health.gripper, health.has_gripper) == (False, "paddle", False)
+    kind, body = ask_raw(client, keys.ROBOT_CMD_GRIPPER, {"action": "close"})
+    assert (kind, body["error"]) == ("err", "unreachable") and "CONFIGpac" in body["message"]
+    kind, body = ask_raw(client, keys.ROBOT_CMD_ARM, {"joints_rad": [0.1, 0, 0, 0, 0]})
+    assert (kind, body["error"]) == ("err", "unreachable") and "ARMINFO" in body["message"]
