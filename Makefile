@@ -19,7 +19,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
-# Also the tests marked slow; those on the $1 logs need `imitate data fetch dollar1_unistroke`.
+# Also the tests marked slow or fetched; the fetched ones need `imitate data fetch dollar1_unistroke`.
 test-all: $(STAMP)
 	$(PY) -m pytest -q --slow
 

@@ -26,13 +26,13 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Without ``--slow``, deselect the tests marked slow (the summary counts them apart)."""
+    """Without ``--slow``, deselect the tests marked slow or fetched (counted, not skipped)."""
     if config.getoption("--slow"):
         return
-    slow = [item for item in items if "slow" in item.keywords]
-    if slow:
-        config.hook.pytest_deselected(items=slow)
-        items[:] = [item for item in items if "slow" not in item.keywords]
+    later = [item for item in items if {"slow", "fetched"} & set(item.keywords)]
+    if later:
+        config.hook.pytest_deselected(items=later)
+        items[:] = [item for item in items if item not in later]
 
 
 def free_port() -> int:

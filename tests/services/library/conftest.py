@@ -1,8 +1,9 @@
 """Fixtures for the movement-library tests: the real trajectory data, in small subsets.
 
 ``chartraj_half`` and ``pbdlib_letters`` ship with the project. ``dollar1_unistroke`` does not
-(its licence grants no redistribution): the tests that use it are all marked slow and skip, saying
-so, until ``imitate data fetch dollar1_unistroke`` has installed it.
+(its licence grants no redistribution): the tests that use it are marked ``fetched``, run only
+with ``--slow`` (``make test-all``), and skip, naming the command, until
+``imitate data fetch dollar1_unistroke`` has installed it.
 """
 
 from __future__ import annotations
@@ -25,8 +26,15 @@ def chartraj() -> list[Sample]:
 
 
 @pytest.fixture(scope="session")
-def dollar() -> list[Sample]:
+def _dollar() -> list[Sample]:
     return _data("dollar1_unistroke")
+
+
+@pytest.fixture
+def dollar(request: pytest.FixtureRequest, _dollar: list[Sample]) -> list[Sample]:
+    """The $1 logs, for tests marked ``fetched`` only (so the default run never needs them)."""
+    assert request.node.get_closest_marker("fetched"), f"{request.node.name}: mark it fetched"
+    return _dollar
 
 
 @pytest.fixture(scope="session")

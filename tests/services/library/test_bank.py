@@ -23,8 +23,8 @@ def bank_of(samples, *, match: MatchConfig | None = None) -> TemplateBank:
 
 
 @pytest.fixture(scope="module")
-def split(dollar):
-    data = select(dollar, per_class=4, seed=3)
+def split(chartraj):
+    data = select(chartraj, per_class=4, seed=3)
     return data[::2], data[1::2]
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -81,9 +82,10 @@ def test_classes_and_per_class_choose_the_subset(chartraj):
     assert out["samples"] == 12 and set(out["per_class"]) == {"o", "z"}
 
 
-def test_writers_give_leave_one_writer_out(dollar):
-    picked = select(dollar, classes=["circle", "x", "star"])
-    data = [s for s in picked if s.writer in ("s02", "s03", "s04")][::3]
+def test_writers_give_leave_one_writer_out(chartraj):
+    # chartraj has one writer: three pseudo-writers in turn exercise the protocol's folds.
+    picked = select(chartraj, classes=["c", "o", "z"], per_class=12, seed=1)
+    data = [replace(s, writer=f"w{i % 3}") for i, s in enumerate(picked)]
     out = evaluate(data, "split")
     assert out["folds"] == "leave one writer out" and out["fold_count"] == 3
     assert out["closed_set_accuracy"] >= 0.9
@@ -96,6 +98,7 @@ def test_online_protocol_learns_as_it_goes(letters5):
     assert out["accuracy"] >= 0.8
 
 
+@pytest.mark.fetched
 def test_openset_protocol_flags_left_out_classes(dollar):
     data = select(dollar, classes=["circle", "x", "star", "v", "rectangle"], per_class=40, seed=2)
     out = evaluate(data, "openset", left_out=["rectangle"])
@@ -104,6 +107,17 @@ def test_openset_protocol_flags_left_out_classes(dollar):
     assert out["novel_detection_rate"] >= 0.8
     assert out["false_reject_rate"] <= 0.2
     assert out["auroc"] >= 0.9
+
+
+@pytest.mark.parametrize("left_out", list("abcds"))
+def test_the_novelty_score_ranks_a_left_out_letter_above_the_known(chartraj, left_out):
+    # Threshold-free: the score ranks every left-out letter's samples above the known ones'.
+    # (At the default threshold a and d, each nearly the other's shape, are rarely called novel.)
+    data = select(chartraj, classes=list("abcds"), per_class=20, seed=2)
+    out = evaluate(data, "openset", left_out=[left_out])
+    assert out["left_out"] == [left_out]
+    assert out["auroc"] >= 0.95
+    assert out["false_reject_rate"] <= 0.05
 
 
 def test_unknown_protocol_and_empty_selection_are_refused(letters5):

@@ -33,7 +33,7 @@ def test_real_movements_give_the_reference_features(pbdlib, chartraj, mode, monk
         assert_same(np.asarray(s.points), cfg, monkeypatch)
 
 
-@pytest.mark.slow  # with the other tests on the fetched $1 logs
+@pytest.mark.fetched
 @pytest.mark.parametrize("mode", ["resampled", "paper"])
 def test_real_gestures_give_the_reference_features(dollar, mode, monkeypatch):
     cfg = FeatureConfig(feature_mode=mode)

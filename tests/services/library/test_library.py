@@ -95,6 +95,7 @@ def test_numpy_fallback_gives_the_same_answers_as_numba(letters5, monkeypatch):
         )
 
 
+@pytest.mark.fetched
 def test_unknown_gestures_come_back_novel(dollar):
     data = select(dollar, per_class=30, seed=1, classes=["circle", "x", "v", "star", "rectangle"])
     known = [s for s in data if s.label != "rectangle"]
@@ -148,18 +149,18 @@ def test_learning_without_a_label_names_novel_movements_and_then_recognises_them
     assert lib.classify(a[2].points).label == "movement_1"
 
 
-def test_templates_grow_per_label_up_to_the_cap(dollar):
+def test_templates_grow_per_label_up_to_the_cap(chartraj):
     cfg = LibraryConfig()
     cfg = replace(
         cfg, templates=replace(cfg.templates, merge_distance=1e-6, max_templates_per_label=3)
     )
     lib = Library(cfg)
-    arrows = select(dollar, classes=["arrow"], per_class=10, seed=0)
-    results = [lib.learn(s.points, "arrow") for s in arrows]
+    letters = select(chartraj, classes=["a"], per_class=10, seed=0)
+    results = [lib.learn(s.points, "a") for s in letters]
     assert [r.template_created for r in results[:3]] == [True, True, True]
     assert not any(r.template_created for r in results[3:])
     assert results[-1].templates == 3 and results[-1].samples == 10
-    assert len(lib.templates("arrow").templates) == 3
+    assert len(lib.templates("a").templates) == 3
     assert lib.templates("nothing").templates == []
 
 

@@ -29,6 +29,7 @@ def test_chartraj_twenty_letters_five_fold(chartraj):
 
 
 @pytest.mark.slow
+@pytest.mark.fetched
 def test_dollar1_leave_one_writer_out(dollar):
     out = evaluate(dollar, "split")
     assert out["folds"] == "leave one writer out" and out["fold_count"] == 10
@@ -37,6 +38,7 @@ def test_dollar1_leave_one_writer_out(dollar):
 
 
 @pytest.mark.slow
+@pytest.mark.fetched
 def test_dollar1_open_set(dollar):
     out = evaluate(dollar, "openset")
     assert out["left_out"] == ["caret", "left_sq_bracket", "question_mark", "rectangle"]
