@@ -53,6 +53,12 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "true distances. Exit code 1 when one is off by more than 0.02 m.",
     )
     check.add_argument("--models", help="comma-separated models (default: every one)")
+    check.add_argument(
+        "--driver-model",
+        default="auto",
+        help="the driver's robot.model (default auto: what the robot names); a name forces "
+        "its factors, to see what wrong ones do",
+    )
     check.add_argument("--json", action="store_true", help="one JSON object per model")
     check.set_defaults(func=_odometry_check)
 
@@ -62,7 +68,8 @@ def _odometry_check(args: argparse.Namespace) -> int:
     from services.robot.odometry_check import report
 
     names = args.models.split(",") if args.models else list(MODELS)
-    return report([n.strip() for n in names if n.strip()], as_json=args.json)
+    models = [n.strip() for n in names if n.strip()]
+    return report(models, driver_model=args.driver_model, as_json=args.json)
 
 
 def sim_config(args: argparse.Namespace) -> SimConfig:

@@ -56,7 +56,7 @@ class ArcosRobot(Robot):
         self._supervisor: threading.Thread | None = None
         self._handshake_q: queue.Queue[bytes] | None = None
         self._backoff = Backoff(cfg.reconnect_backoff_secs, cfg.reconnect_backoff_max_secs)
-        self._retry_log = LogThrottle(cfg.reconnect_log_interval_secs)
+        self._retry_log = LogThrottle(log, cfg.reconnect_log_interval_secs)
         self.reconnects = 0
 
     @abstractmethod
@@ -230,13 +230,8 @@ class ArcosRobot(Robot):
             self._link = link
             self.sender.attach(link, settle_secs=settle)
             self._up.set()
-        log.info(
-            "%s connected to %s (%s): %s",
-            self.name,
-            link.description,
-            result.reply.name,
-            self.tracker.describe(),
-        )
+        where = f"{link.description} ({result.reply.name})"
+        log.info("%s connected to %s: %s", self.name, where, self.tracker.describe())
         model = self.tracker.model
         if model is not None and model.warning is not None:
             log.warning("%s: %s", self.name, model.warning)
@@ -296,17 +291,9 @@ class ArcosRobot(Robot):
             self._lost_reason = str(exc)
             now = time.monotonic()
             wait_secs = self._backoff.failed(now)
-            held = self._retry_log.allow(now)
-            if held is not None:
-                log.warning(
-                    "%s: reconnect attempt %d to %s failed: %s; next attempt in %.2f s%s",
-                    self.name,
-                    self._backoff.attempts,
-                    self._where(),
-                    exc,
-                    wait_secs,
-                    f" ({held} more failed since the last message)" if held else "",
-                )
+            attempt = f"reconnect attempt {self._backoff.attempts} to {self._where()}"
+            said = f"{self.name}: {attempt} failed: {exc}; next attempt in {wait_secs:.2f} s"
+            self._retry_log.warning(now, said)
             return
         log.info("%s: reconnected after %d failed attempts", self.name, self._backoff.attempts)
         self.reconnects += 1

@@ -113,10 +113,16 @@ def drive_straight(
     )
 
 
-def check_model(model: str, *, v_mps: float = 0.2, drive_secs: float = 2.0) -> DriveResult:
-    """Start the simulator as `model`, connect the driver over TCP and drive once."""
+def check_model(
+    model: str, *, driver_model: str = "auto", v_mps: float = 0.2, drive_secs: float = 2.0
+) -> DriveResult:
+    """Start the simulator as `model`, connect the driver over TCP and drive once.
+
+    `driver_model` is the driver's ``robot.model``: a name forces that model's factors.
+    """
     server = start_simulator(replace(SimConfig(), model=model, arm_power_settle_secs=0.2))
-    robot = PioneerRobot(PioneerConfig(port_url=server.url, arm_power_settle_secs=0.2))
+    cfg = PioneerConfig(port_url=server.url, arm_power_settle_secs=0.2, model=driver_model)
+    robot = PioneerRobot(cfg)
     try:
         robot.connect()
         return drive_straight(
@@ -127,19 +133,19 @@ def check_model(model: str, *, v_mps: float = 0.2, drive_secs: float = 2.0) -> D
         server.close()
 
 
-def report(models: list[str], *, as_json: bool = False) -> int:
+def report(models: list[str], *, driver_model: str = "auto", as_json: bool = False) -> int:
     """Check each model; print a line (or a JSON object) per model; return the exit code.
 
     0 when every reported distance is within TOLERANCE_M of the expected one, 1 otherwise, 2
     for a model the table does not have.
     """
-    unknown = [m for m in models if m not in MODELS]
+    unknown = [m for m in [*models, driver_model] if m not in MODELS and m != "auto"]
     if unknown:
         print(f"imitate odometry-check: unknown model {unknown[0]!r}; known: {', '.join(MODELS)}")
         return 2
     worst = 0.0
     for model in models:
-        result = check_model(model)
+        result = check_model(model, driver_model=driver_model)
         worst = max(worst, abs(result.reported_m - result.expected_m))
         if as_json:
             print(json.dumps(asdict(result)), flush=True)

@@ -6,6 +6,7 @@ handshake's packet channel.
 
 from __future__ import annotations
 
+import logging
 import math
 import queue
 import threading
@@ -84,24 +85,28 @@ class Backoff:
 
 
 class LogThrottle:
-    """At most one message per interval, counting those held back in between."""
+    """Warnings of one kind at most once per interval, counting those held back in between."""
 
-    def __init__(self, interval_secs: float) -> None:
-        """The first message always goes out."""
+    def __init__(self, logger: logging.Logger, interval_secs: float) -> None:
+        """The first warning always goes out."""
+        self._log = logger
         self.interval_secs = interval_secs
         self._last = -math.inf
         self._held = 0
 
-    def allow(self, now_secs: float) -> int | None:
-        """None when a message now would come too soon; else how many were held back before it."""
+    def warning(self, now_secs: float, message: str) -> bool:
+        """Log `message` unless the last one is too recent; True when it went out."""
         if now_secs - self._last < self.interval_secs:
             self._held += 1
-            return None
-        held, self._held, self._last = self._held, 0, now_secs
-        return held
+            return False
+        if self._held:
+            message += f" ({self._held} more like it since the last message)"
+        self._log.warning("%s", message)
+        self._held, self._last = 0, now_secs
+        return True
 
     def reset(self) -> None:
-        """Start over: the next message goes out."""
+        """Start over: the next warning goes out."""
         self._last = -math.inf
         self._held = 0
 

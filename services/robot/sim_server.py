@@ -51,7 +51,6 @@ class SimulatorServer:
         port: int = DEFAULT_PORT,
     ) -> None:
         """Bind the TCP port or create the pty now, so `url` is known before `start()`."""
-        self._plug(cfg or SimConfig())
         # Hold this lock to read or change `sim` from another thread.
         self.lock = threading.RLock()
         self.transport = transport
@@ -59,7 +58,7 @@ class SimulatorServer:
         self._rx = PacketReceiver(gap_secs=None)
         # Bounded: with nobody listening, old bytes fall off as they would on a wire.
         self._out: deque[tuple[float, bytes]] = deque(maxlen=OUT_QUEUE_PACKETS)
-        self._pending_out = b""
+        self._plug(cfg or SimConfig())
         self._requests: deque[Callable[[], None]] = deque()
         self._silent_until = 0.0
         self._drop_after_half = False
@@ -77,8 +76,11 @@ class SimulatorServer:
         self.url = self._open_tcp(host, port) if transport == "tcp" else self._open_pty()
 
     def _plug(self, cfg: SimConfig) -> None:
-        """The robot at this port: its simulator, its line model and its link faults."""
+        """A robot at this port, powered up: its simulator, line model and link faults."""
         self.cfg, self.sim = cfg, SimPioneer(cfg)
+        self._rx.reset()
+        self._out.clear()
+        self._pending_out = b""
         self._rx_line = ByteLine(cfg.byte_rate_limit)
         self._tx_line = ByteLine(cfg.byte_rate_limit)
         self.faults = FaultInjector(cfg.faults, random.Random(cfg.seed + 1))
@@ -164,9 +166,6 @@ class SimulatorServer:
 
     def _swap(self, cfg: SimConfig) -> None:
         self._plug(cfg)
-        self._rx.reset()
-        self._out.clear()
-        self._pending_out = b""
         # A TCP client sees the cable pulled; on a pty the new robot answers its next PULSE
         # with a SYNC echo, as a robot that was never opened does.
         if self.transport == "tcp":

@@ -8,6 +8,7 @@ import math
 
 import pytest
 
+from services.robot import odometry_check
 from services.robot.arcos import Cmd
 from services.robot.armpac import ArmInfo, ArmPacket
 from services.robot.commands import add_commands, sim_config
@@ -178,3 +179,29 @@ def test_imitate_sim_flags_reach_the_simulator_config(tmp_path):
         sim_config(_sim_args("--model", "p2xx"))
     with pytest.raises(ConfigError, match="has_armm"):
         sim_config(_sim_args("--cfg", "has_armm:false"))
+
+
+def test_imitate_odometry_check_flags_reach_the_check(monkeypatch, capsys):
+    calls: list[tuple[str, str]] = []
+
+    def check_model(model: str, *, driver_model: str) -> odometry_check.DriveResult:
+        calls.append((model, driver_model))
+        return odometry_check.DriveResult(driver_model, 0.350, 0.404, 0.404, 2.02)
+
+    monkeypatch.setattr(odometry_check, "check_model", check_model)
+    parser = argparse.ArgumentParser()
+    add_commands(parser.add_subparsers())
+    args = parser.parse_args(["odometry-check", "--models", "p2de,p3at", "--driver-model", "p2dx"])
+    assert args.func(args) == 1  # 0.350 m reported where 0.404 m were driven
+    assert calls == [("p2de", "p2dx"), ("p3at", "p2dx")]
+    assert "p2de: driver's model p2dx, reported 0.350 m" in capsys.readouterr().out
+    args = parser.parse_args(["odometry-check", "--models", "p2de", "--json"])
+    monkeypatch.setattr(
+        odometry_check,
+        "check_model",
+        lambda model, *, driver_model: odometry_check.DriveResult(model, 0.404, 0.404, 0.404, 2.02),
+    )
+    assert args.func(args) == 0
+    assert '"reported_m": 0.404' in capsys.readouterr().out
+    unknown = parser.parse_args(["odometry-check", "--models", "p2xx"])
+    assert unknown.func(unknown) == 2
