@@ -169,11 +169,11 @@ class StateTracker:
         if model is None:
             return "no session yet"
         named = " / ".join(model.named) or "nothing"
-        why = {"robot": "named by the robot", "config": "robot.model", "fallback": "fallback"}
+        why = {"robot": "", "config": "robot.model; ", "fallback": "fallback; "}
         extra = f", overridden: {', '.join(model.overridden)}" if model.overridden else ""
         gripper = {True: "yes", False: "none", None: "not said"}[has_gripper]
         return (
-            f"model {model.model} ({why[model.source]}; the robot says {named}{extra}), "
+            f"model {model.model} ({why[model.source]}the robot says {named}{extra}), "
             f"arm: {'yes' if has_arm else 'none'}, {self._cfg.gripper} gripper: {gripper}"
         )
 
