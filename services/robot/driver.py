@@ -105,7 +105,7 @@ class ArcosRobot(Robot):
             self._supervisor.join(timeout=self.cfg.connect_timeout_secs + 1)
         with self._lock:
             link, self._link = self._link, None
-            self.sender.attach(None)
+            self.sender.attach(None, why="disconnect() was called")
             if link is not None and self._up.is_set():
                 self._say_goodbye(link)
             self._up.clear()

@@ -181,8 +181,10 @@ class CommandSender:
     def _calibration(self) -> tuple[JointCalibration, ...]:
         cals = self.tracker.calibration
         if cals is None:
+            info = self.tracker.arm_info
+            said = "no ARMINFO" if info is None else f"an ARMINFO of {len(info.joints)} joints"
             raise ArmUnavailableError(
-                f"the robot reported no Pioneer Arm (ARMINFO: {self.tracker.arm_info}); "
+                f"the robot sent {said} this session, so it has no Pioneer Arm to command; "
                 "connect the arm controller and send ARM_INIT, or do not send arm commands"
             )
         return cals
