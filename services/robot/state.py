@@ -49,7 +49,6 @@ class StateTracker:
         self.last_rx_mono = -math.inf
         self.last_sip_mono = -math.inf
         self.decode_errors = 0
-        self._odometry = Odometry(self.params)
         self._forget()
 
     def _forget(self) -> None:
@@ -92,7 +91,8 @@ class StateTracker:
     def on_packet(self, pkt: Packet) -> None:
         """Fold in one decoded packet."""
         now_mono, now_unix = time.monotonic(), time.time()
-        changed: tuple[str, str] | None = None
+        # (what CONFIGpac names, the model before, the model now) when the model changed.
+        changed: tuple[str | None, str, str] | None = None
         with self._lock:
             self.last_rx_mono = now_mono
             if isinstance(pkt, Sip):
@@ -108,14 +108,13 @@ class StateTracker:
                 before = self.model.model if self.model is not None else ""
                 self.config = pkt
                 after = self._choose_model().model
-                changed = (before, after) if before and before != after else None
+                if before and before != after:
+                    changed = (pkt.subtype, before, after)
                 self.config_event.set()
         if changed is not None:
+            named, before, after = changed
             log.warning(
-                "CONFIGpac names %r: the driver converts with %s's factors instead of %s's",
-                pkt.subtype if isinstance(pkt, ConfigPacket) else "",
-                changed[1],
-                changed[0],
+                "CONFIGpac names %r: converting with %s's factors, not %s's", named, after, before
             )
 
     def _on_sip(self, sip: Sip, now_unix: float) -> None:

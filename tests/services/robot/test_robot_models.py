@@ -101,7 +101,7 @@ def test_a_session_converts_with_its_model_and_forgets_the_previous_robot():
     )
 
 
-def test_a_configpac_naming_a_model_when_sync2_named_none_changes_the_factors():
+def test_a_configpac_naming_a_model_when_sync2_named_none_changes_the_factors(caplog):
     tracker = StateTracker(PioneerConfig())
     tracker.begin_session(SyncReply(2, "anon", "Pioneer", ""))
     tracker.on_packet(_sip(1000))
@@ -111,6 +111,7 @@ def test_a_configpac_naming_a_model_when_sync2_named_none_changes_the_factors():
     obs = tracker.observation(connected=True, arm_settled=True, counters=(0, 0, 0))
     # The pose is kept in encoder units: the whole path is converted with the new factors.
     assert obs.robot_model == "p3dx" and math.isclose(obs.x_m, 1000 * 0.485 / 1000)
+    assert "CONFIGpac names 'p3dx': converting with p3dx's factors, not p2dx's" in caplog.text
 
 
 @pytest.mark.parametrize("model", sorted(MODELS))
