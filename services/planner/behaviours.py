@@ -13,7 +13,7 @@ import math
 from collections.abc import Callable
 
 from services.planner.actions import Action
-from services.planner.body import Seen
+from services.planner.body import Seen, Vec3
 from services.planner.carry import carry, follow
 from services.planner.motor import Motor, object_at
 
@@ -68,14 +68,20 @@ def _approach(m: Motor, action: Action) -> bool:
 
 
 def _reach(m: Motor, action: Action) -> bool:
-    """Aim at the seen object, then correct the aim by where it is seen against the hand.
+    """Aim at the seen object, then correct the aim by where it is seen against the hand."""
+    target = object_at(m, action.object)
+    if target is None or not _aim(m, action.object, target):
+        return False
+    return m.until(action.adds, action.schema.watchdog_secs)
+
+
+def _aim(m: Motor, name: str, target: Vec3) -> bool:
+    """Send the hand to ``target``, then correct it by where ``name`` is seen against the hand.
 
     Seen from close by, the object's place is better known than from where the reach began,
     and the hand's is known exactly (FK): each correction moves the aim by their difference.
+    False when the arm cannot reach the aim.
     """
-    target = object_at(m, action.object)
-    if target is None:
-        return False
     for _ in range(1 + m.cfg.reach_corrections):
         joints, reached = m.body.ik(target)
         if not reached:
@@ -83,14 +89,14 @@ def _reach(m: Motor, action: Action) -> bool:
         sent = m.body.arm(joints)
         m.body.wait_arm(sent, tolerance_rad=m.cfg.arm_tolerance_rad, timeout_secs=5.0)
         m.commanded()
-        seen, hand = object_at(m, action.object, fresh=True), m.body.hand()
+        seen, hand = object_at(m, name, fresh=True), m.body.hand()
         if seen is None or hand is None:
             break
         miss = (seen[0] - hand[0], seen[1] - hand[1], seen[2] - hand[2])
         if math.hypot(*miss) <= m.cfg.reach_within_m:
             break
         target = (target[0] + miss[0], target[1] + miss[1], target[2] + miss[2])
-    return m.until(action.adds, action.schema.watchdog_secs)
+    return True
 
 
 def _gripper(m: Motor, action: Action, *, close: bool) -> bool:
@@ -100,7 +106,16 @@ def _gripper(m: Motor, action: Action, *, close: bool) -> bool:
 
 
 def _grab(m: Motor, action: Action) -> bool:
+    """Close the gripper on the object, with the hand put on it first.
+
+    The percepts call the hand "at" an object a few centimetres off, where the fingers would
+    close beside it (after a slip, Reach is skipped as its post-conditions hold): the hand is
+    aimed at where the object is seen before it closes.
+    """
     _let_go(m)  # a retry after a grasp that slipped
+    hand, seen = m.body.hand(), object_at(m, action.object)
+    if hand is not None and seen is not None and math.dist(hand, seen) > m.cfg.reach_within_m:
+        _aim(m, action.object, seen)
     return _gripper(m, action, close=True)
 
 

@@ -4,7 +4,7 @@ A door's arc is in the world (odometry frame): before the pull the hinge is assu
 ``door_width_m`` (the machine's parameter) from the handle, to the configured side, in the
 door's plane taken as across the robot's heading, and the door opens towards the robot; on the
 way it is refitted to where the handle is seen (``door_arc.py``), and each step turns the
-handle on from where it is about the hinge as now estimated. The handle comes nearer as it
+hand on about the hinge as now estimated. The handle comes nearer as it
 swings, nearer than the arm can fold, so the base backs away whenever the next point is too
 near, while the arm keeps the hand where it is (re-solved as the base moves): the door is
 pulled by the arm and walked open by the base.
@@ -47,8 +47,10 @@ def carry(m: Motor, action: Action) -> bool:
 def pull_door(m: Motor, action: Action, *, width_m: float) -> bool:
     """Pull the held handle about the door's hinge, refitting the hinge to where it is seen.
 
-    Each step turns the handle by an equal share of what is left to open, from where it is
-    now (seen, else the hand) about the hinge as estimated so far (``door_arc.py``).
+    Each step turns the hand by an equal share of the opening, from where the hand was sent
+    last, about the hinge as estimated so far (``door_arc.py``). Not from where the handle is
+    seen: a handle that slipped out of the hand stays behind, and a hand that waited for it
+    would never show the slip.
     """
     seen = m.body.snapshot(newer_than=m.body.now() - m.cfg.stale_secs, timeout_secs=0.5)
     start = _world_of(m, m.body.hand())
@@ -77,7 +79,7 @@ def pull_door(m: Motor, action: Action, *, width_m: float) -> bool:
             prior_sd_m=m.cfg.hinge_prior_sd_m,
             seen_sd_m=m.cfg.handle_seen_sd_m,
         )
-        at = angle_about(hinge, places[-1])
+        at = angle_about(hinge, previous[:2])
         x, y = on_arc_xy_m(hinge, width_m=width_m, angle_rad=at + sense * step_rad)
         if not _step_to(m, (x, y, z_m), previous):
             return False
@@ -113,12 +115,16 @@ def _heading_rad(m: Motor) -> float | None:
 
 
 def _handle_seen_xy_m(m: Motor, name: str, *, near: Vec3) -> tuple[float, float] | None:
-    """Where ``name`` is seen now (odometry frame), when seen whole and near the hand."""
+    """Where ``name`` is seen now (odometry frame), when seen whole and with the hand.
+
+    Farther from the hand it is not in it (a slip, which the snapshots show), and its place
+    says nothing of the arc the hand is on.
+    """
     obj = m.body.seen(name, newer_than=m.mark)
     if obj is None or not obj.visible or obj.position_m is None:
         return None
     p = m.body.to_world(obj.position_m)
-    if p is None or math.dist(p[:2], near[:2]) > m.cfg.slip_seen_within_m:
+    if p is None or math.dist(p[:2], near[:2]) > m.cfg.handle_place_within_m:
         return None
     return (p[0], p[1])
 

@@ -47,6 +47,8 @@ class ExecutionConfig:
     # far a seen handle place may be, metres: they weigh the hinge refitted on the way.
     hinge_prior_sd_m: float = 0.05
     handle_seen_sd_m: float = 0.01
+    # A handle seen farther than this from the hand is not in it: its place is not on the arc.
+    handle_place_within_m: float = 0.08
     # How long the gripper may take to open before a drive or a second grasp, seconds.
     gripper_secs: float = 6.0
     # While carrying, a held object seen not held counts as slipped only when seen within this
@@ -69,6 +71,7 @@ class ExecutionConfig:
         _check(self.hinge_side in ("right", "left"), "hinge_side must be right or left")
         _check(self.hinge_prior_sd_m > 0, "hinge_prior_sd_m must be > 0")
         _check(self.handle_seen_sd_m > 0, "handle_seen_sd_m must be > 0")
+        _check(self.handle_place_within_m > 0, "handle_place_within_m must be > 0")
         _check(self.command_period_secs > 0 and self.stale_secs > 0, "periods must be > 0")
         _check(len(self.home_joints_rad) == 5, "home_joints_rad needs 5 values")
 

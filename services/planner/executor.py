@@ -122,9 +122,15 @@ class Execution:
         behaviour = BEHAVIOURS.get(action.name)
         if behaviour is None:
             raise _FailedError(f"{action.label} has no motor behaviour")
+        tries = 0
         for attempt in range(1 + self.cfg.retries):
+            # The same commands again only from where they can work: a handle that slipped
+            # out of the hand is not carried by pulling again, it is re-planned for.
+            if attempt > 0 and not action.pre <= self._now_facts():
+                break
             self.on_status(index, action, "running" if attempt == 0 else "retrying")
             self.retries += int(attempt > 0)
+            tries += 1
             if behaviour(self.motor, action):
                 self.on_status(index, action, "done")
                 self.done += 1
@@ -133,7 +139,7 @@ class Execution:
             self.on_status(index, action, "failed")
             raise _FailedError(
                 f"{action.label}: its post-conditions did not hold after "
-                f"{1 + self.cfg.retries} tries and {self.replans} re-plans"
+                f"{tries} {'try' if tries == 1 else 'tries'} and {self.replans} re-plans"
             )
         self.replans += 1
         self.on_status(index, action, "replanning")
