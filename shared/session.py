@@ -71,9 +71,17 @@ def open_session(cfg: ZenohConfig) -> zenoh.Session:
 
 
 def router_config(listen: Sequence[str], *, connect: Sequence[str] = ()) -> ZenohConfig:
-    """Return the configuration of an embedded router listening on ``listen``."""
+    """Return the configuration of an embedded router listening on ``listen``.
+
+    A router with nothing to connect to (and multicast scouting off) has no peer to scout for,
+    so it skips Zenoh's scouting delay (500 ms by default) and is open at once.
+    """
     return ZenohConfig(
-        mode="router", listen=list(listen), connect=list(connect), connect_timeout_secs=0
+        mode="router",
+        listen=list(listen),
+        connect=list(connect),
+        connect_timeout_secs=0,
+        extra={} if connect else {"scouting/delay": "0"},
     )
 
 

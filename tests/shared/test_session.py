@@ -21,6 +21,15 @@ def test_router_listens_where_asked():
     assert json.loads(conf.get_json("listen/endpoints")) == ["tcp/127.0.0.1:7999"]
 
 
+def test_a_router_scouts_for_peers_only_when_it_has_endpoints_to_connect_to():
+    alone = make_config(router_config(["tcp/127.0.0.1:7999"]))
+    assert json.loads(alone.get_json("scouting/delay")) == 0
+    joining = make_config(router_config(["tcp/127.0.0.1:7999"], connect=["tcp/10.0.0.2:7447"]))
+    assert json.loads(joining.get_json("scouting/delay")) == json.loads(
+        make_config(ZenohConfig(mode="router")).get_json("scouting/delay")
+    )
+
+
 @pytest.mark.parametrize(
     "kwargs",
     [
