@@ -53,8 +53,7 @@ def _pump(stream, lines: queue.Queue[str]) -> None:
         lines.put(line)
 
 
-@pytest.fixture
-def stack(tmp_path) -> Iterator[Stack]:
+def _start_stack(data_dir: Path) -> Stack:
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     command = [
         sys.executable,
@@ -64,7 +63,7 @@ def stack(tmp_path) -> Iterator[Stack]:
         "--listen",
         endpoint,
         "--data-dir",
-        str(tmp_path / "data"),
+        str(data_dir),
     ]
     process = subprocess.Popen(
         command,
@@ -79,16 +78,42 @@ def stack(tmp_path) -> Iterator[Stack]:
     stack = Stack(process, endpoint, lines)
     try:
         stack.wait_for_line("ready:", within_secs=90)
-        yield stack
-    finally:
-        if process.poll() is None:
-            # Stopped as a user would, so that its services are gone before the next test starts.
-            process.send_signal(signal.SIGINT)
-            try:
-                process.wait(10)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait(10)
+    except BaseException:
+        _stop_stack(stack)
+        raise
+    return stack
+
+
+def _stop_stack(stack: Stack) -> None:
+    if stack.process.poll() is None:
+        # Stopped as a user would, so that its services are gone before the next one starts.
+        stack.process.send_signal(signal.SIGINT)
+        try:
+            stack.process.wait(10)
+        except subprocess.TimeoutExpired:
+            stack.process.kill()
+            stack.process.wait(10)
+
+
+@pytest.fixture(scope="module")
+def _stacks() -> Iterator[list[Stack]]:
+    started: list[Stack] = []
+    yield started
+    for stack in started:
+        _stop_stack(stack)
+
+
+@pytest.fixture
+def stack(_stacks: list[Stack], tmp_path_factory: pytest.TempPathFactory) -> Stack:
+    """A running `imitate up`, shared by this module's tests for as long as it keeps running.
+
+    The tests leave it as they found it (a killed service is back before its test ends), except
+    the one that stops it with SIGINT, which comes last; should any test stop it, the next one
+    gets a new stack. Starting five services takes seconds, so they are started once.
+    """
+    if not _stacks or _stacks[-1].process.poll() is not None:
+        _stacks.append(_start_stack(tmp_path_factory.mktemp("up") / "data"))
+    return _stacks[-1]
 
 
 def _exits_within(pid: int, secs: float) -> bool:
@@ -113,21 +138,6 @@ def _query_cli(
     return subprocess.run(
         command, cwd=REPO, capture_output=True, text=True, timeout=60, check=False
     )
-
-
-def test_up_serves_every_service_and_sigint_leaves_no_process(stack: Stack):
-    with open_session(client_config([stack.endpoint], timeout_secs=5)) as session:
-        assert wait_for_tokens(session, SERVICES, within_secs=30) >= set(SERVICES)
-        pids = {}
-        for name in SERVICES:
-            result = _query_cli(stack.endpoint, f"health/{name}")
-            assert result.returncode == 0, result.stderr
-            health = json.loads(result.stdout)
-            assert health["service"] == name
-            pids[name] = health["pid"]
-    stack.process.send_signal(signal.SIGINT)
-    assert stack.process.wait(timeout=5) == 0
-    assert not [name for name, pid in pids.items() if not _exits_within(pid, 5.0)]
 
 
 def test_query_exits_1_on_error_or_no_reply(stack: Stack):
@@ -165,6 +175,21 @@ def test_a_killed_service_is_restarted_and_answers_again(stack: Stack):
         new_pid = ask(session, f"health/{victim}")["pid"]
     assert new_pid != old_pid
     stack.wait_for_line(f"{victim} (pid {old_pid}) exited", within_secs=5)
+
+
+def test_up_serves_every_service_and_sigint_leaves_no_process(stack: Stack):
+    with open_session(client_config([stack.endpoint], timeout_secs=5)) as session:
+        assert wait_for_tokens(session, SERVICES, within_secs=30) >= set(SERVICES)
+        pids = {}
+        for name in SERVICES:
+            result = _query_cli(stack.endpoint, f"health/{name}")
+            assert result.returncode == 0, result.stderr
+            health = json.loads(result.stdout)
+            assert health["service"] == name
+            pids[name] = health["pid"]
+    stack.process.send_signal(signal.SIGINT)
+    assert stack.process.wait(timeout=5) == 0
+    assert not [name for name, pid in pids.items() if not _exits_within(pid, 5.0)]
 
 
 def test_a_service_that_refuses_its_settings_stops_the_stack(tmp_path):
