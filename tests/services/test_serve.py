@@ -14,6 +14,8 @@ from services.registry import available_services
 from tests.fakes.zenoh_client import ask, wait_for_tokens, watch_token_drop
 
 REPO = Path(__file__).resolve().parents[2]
+# Alone behind the router, vision would wait its default 5 s for schema/info before it is up.
+ALONE = {"vision": ["--cfg", "schema_timeout_secs:0.1"]}
 
 
 @pytest.mark.parametrize("name", available_services())
@@ -29,6 +31,7 @@ def test_serve_answers_health_and_stops_on_sigterm(name, router_endpoint, client
             router_endpoint,
             "--log-level",
             "INFO",
+            *ALONE.get(name, []),
         ],
         cwd=REPO,
         stdout=subprocess.PIPE,
