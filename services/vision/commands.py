@@ -1,4 +1,4 @@
-"""``imitate vision track|calibrate|render``: the percept without Zenoh, for scripts and checks."""
+"""``imitate vision track|calibrate|render|check``: the percept without Zenoh, for scripts."""
 
 from __future__ import annotations
 
@@ -45,6 +45,19 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     door.add_argument("out", type=Path, help="video file (.mp4 with mp4v, .avi with MJPG)")
     door.add_argument("--seed", type=int, default=0, help="scene seed (default 0)")
     door.set_defaults(func=_render_door)
+    check = cmds.add_parser(
+        "check", help="per-marker errors, misses and confident mistakes under camera conditions"
+    )
+    check.add_argument(
+        "--condition",
+        action="append",
+        help="plain, clutter, drift, blur, noise_jpeg, occlusion, distractors (repeat; all)",
+    )
+    check.add_argument("--seeds", default="0,1,2", help="comma-separated seeds (default 0,1,2)")
+    check.add_argument("--num-frames", type=int, default=120, help="frames a seed (default 120)")
+    check.add_argument("--ranges", type=Path, help="colour ranges from `imitate vision calibrate`")
+    check.add_argument("--json", action="store_true", help="one JSON line per condition")
+    check.set_defaults(func=_check)
 
 
 def _config(ranges: Path | None) -> VisionConfig:
@@ -113,4 +126,30 @@ def _render_door(args: argparse.Namespace) -> int:
     phases = ", ".join(f"{name} {first / fps:.2f}s" for name, (first, _) in truth.spans.items())
     print(f"wrote {args.out} ({len(truth.phases)} frames) and {args.out}.truth.json")
     print(f"phases from: {phases}; door opened to {max(truth.door_angle_rad):.2f} rad")
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from services.vision.check import check_condition, format_table
+    from services.vision.conditions import CONDITIONS
+
+    names = args.condition or list(CONDITIONS)
+    unknown = [n for n in names if n not in CONDITIONS]
+    if unknown:
+        print(
+            f"imitate vision check: no condition {unknown[0]!r}; have {', '.join(CONDITIONS)}",
+            file=sys.stderr,
+        )
+        return 1
+    seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
+    scores = []
+    for name in names:
+        score = check_condition(
+            name, seeds=seeds, num_frames=args.num_frames, cfg=_config(args.ranges)
+        )
+        scores.append(score)
+        if args.json:
+            print(json.dumps(score.to_json()), flush=True)
+    if not args.json:
+        print(format_table(scores))
     return 0

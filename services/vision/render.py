@@ -17,8 +17,9 @@ from typing import Any, Literal
 import cv2
 import numpy as np
 
-from services.vision import scene
+from services.vision import hard_scene, scene
 from services.vision.config import MARKER_NAMES, CameraConfig
+from services.vision.hard_scene import SceneExtras
 from services.vision.truth import (
     GroundTruth,
     letter_points,
@@ -31,6 +32,7 @@ __all__ = [
     "GroundTruth",
     "MarkerOcclusion",
     "RenderConfig",
+    "SceneExtras",
     "letter_points",
     "render",
     "render_lazily",
@@ -115,6 +117,8 @@ class RenderConfig:
     distractors: tuple[Distractor, ...] = ()
     # Camera model used to size the objects.
     camera: CameraConfig = field(default_factory=CameraConfig)
+    # Marker-like clutter, white-balance drift, motion blur, JPEG (``hard_scene``; none by default).
+    extras: SceneExtras = field(default_factory=SceneExtras)
 
     def __post_init__(self) -> None:
         if self.width_px < 160 or self.height_px < 120 or self.num_frames < 1 or self.fps <= 0:
@@ -199,10 +203,12 @@ def render_lazily(cfg: RenderConfig) -> tuple[Iterator[np.ndarray], GroundTruth]
             boxes = _occluders(cfg, img, joints, i=i)
             ramp = i / max(1, cfg.num_frames - 1)
             gain = (cfg.gain_start + (cfg.gain_end - cfg.gain_start) * ramp) * gradient
+            gain = gain * hard_scene.white_balance(cfg.extras, ramp)
             for name, centre in joints.items():
                 truth.markers_px[name][i] = np.asarray(centre) + shake[i]
                 truth.visible[name][i] = scene.visible_fraction(centre, cfg.marker_radius_px, boxes)
-            yield camera_effects(img, cfg, rng, gain=gain, offset=shake[i])
+            lit = camera_effects(img, cfg, rng, gain=gain, offset=shake[i])
+            yield hard_scene.compress(lit, cfg.extras)
 
     return frames(), truth
 
@@ -213,6 +219,7 @@ def _static_scene(
     """Return the background with the objects drawn, and name -> (centroid, width, distance)."""
     size = (cfg.width_px, cfg.height_px)
     back = scene.background(size, rng, clutter=cfg.clutter)
+    hard_scene.draw_marker_clutter(back, cfg.extras, hard_scene.extras_rng(cfg.seed))
     truths = {}
     for name, (centre, width, height, distance) in _objects(cfg, side).items():
         draw = scene.fridge_handle if name == "fridge_handle" else scene.cylinder
@@ -281,7 +288,7 @@ def camera_effects(
     gain: np.ndarray,
     offset: np.ndarray,
 ) -> np.ndarray:
-    """Apply lighting, shake, blur and sensor noise; return a new uint8 frame."""
+    """Apply lighting, shake, blur (optical, then motion) and sensor noise; return uint8."""
     lit = img.astype(np.float32) * gain
     shift = np.array([[1.0, 0.0, offset[0]], [0.0, 1.0, offset[1]]], np.float32)
     lit = cv2.warpAffine(
@@ -293,6 +300,7 @@ def camera_effects(
     )
     if cfg.blur_sigma_px > 0:
         lit = cv2.GaussianBlur(lit, (0, 0), cfg.blur_sigma_px)
+    lit = hard_scene.motion_blur(lit, cfg.extras)
     if cfg.noise_sigma > 0:
         noise = rng.standard_normal(lit.shape, dtype=np.float32) * np.float32(cfg.noise_sigma)
         lit = np.asarray(lit, np.float32) + noise
