@@ -75,46 +75,92 @@ def test_the_service_config_selects_the_scene_and_keeps_the_letter_by_default():
         VisionServiceConfig(demo_scene="kitchen")  # type: ignore[arg-type]
 
 
-def _snapshots(frames, *, every: int):
+@pytest.fixture(scope="module")
+def rendered_door():
+    """``render_door(DoorConfig(seed=seed))`` by seed, each rendered once for this module.
+
+    A whole door demonstration takes seconds to render (its sensor noise most of it); the
+    frames are only read.
+    """
+    done: dict[int, tuple[list[np.ndarray], object]] = {}
+
+    def get(seed: int):
+        if seed not in done:
+            done[seed] = render_door(DoorConfig(seed=seed))
+        return done[seed]
+
+    return get
+
+
+def _readings(frames):
+    """The demonstrator reading of every frame (None where there is none), vision at 30 fps."""
     vision_cfg, names = VisionConfig(), dict(PlannerConfig().objects)
     state = new_state(vision_cfg)
-    generator = StateGenerator(load_rules(), load_library(PlannerConfig()).domain.machines, names)
     out = []
     for i, frame in enumerate(frames):
         messages = process_frame(frame, state, vision_cfg, t_secs=1000.0 + i / 30).messages()
-        if i % every or messages["demonstrator"] is None:
+        if messages["demonstrator"] is None:
+            out.append(None)
             continue
-        reading = demonstrator_reading(
-            msgspec.convert(messages["objects"], Objects),
-            msgspec.convert(messages["demonstrator"], Demonstrator),
-            arm_m=ARM_M,
-            names=names,
+        out.append(
+            demonstrator_reading(
+                msgspec.convert(messages["objects"], Objects),
+                msgspec.convert(messages["demonstrator"], Demonstrator),
+                arm_m=ARM_M,
+                names=names,
+            )
         )
-        if reading is not None:
-            out.append(generator.update(reading))
     return out
 
 
-@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)])
-def test_the_rendered_percept_is_learnt_as_the_papers_door_at_any_planner_rate(seed):
-    frames, _ = render_door(DoorConfig(seed=seed))
+def _snapshots(readings, *, every: int):
+    """The state generator's snapshots of every ``every``-th frame's reading."""
+    names = dict(PlannerConfig().objects)
+    generator = StateGenerator(load_rules(), load_library(PlannerConfig()).domain.machines, names)
+    return [
+        generator.update(reading)
+        for i, reading in enumerate(readings)
+        if not i % every and reading is not None
+    ]
+
+
+# Seed 2 is the one the render-door command test renders too (one rendering for both).
+@pytest.mark.parametrize(
+    "seed", [2, pytest.param(0, marks=pytest.mark.slow), pytest.param(1, marks=pytest.mark.slow)]
+)
+def test_the_rendered_percept_is_learnt_as_the_papers_door_at_any_planner_rate(seed, rendered_door):
+    frames, _ = rendered_door(seed)
+    readings = _readings(frames)  # vision sees every frame whatever the planner's rate
     domain = load_library(PlannerConfig()).domain
     for every in (1, 3):  # every frame, and a planner three times slower than the camera
-        snapshots = _snapshots(frames, every=every)
+        snapshots = _snapshots(readings, every=every)
         steps = learn(domain, stabilise(snapshots, hold=PlannerConfig().hold_snapshots)).steps
         assert [a.name for a in steps] == PAPER_DOOR, every
 
 
-def test_render_door_writes_the_video_and_its_truth(tmp_path, capsys):
+def test_render_door_writes_the_video_and_its_truth(tmp_path, capsys, monkeypatch, rendered_door):
+    import json
+
     import cv2
 
+    import services.vision.media
     from services.cli import main
 
+    asked = []
+
+    def render_once(cfg):  # the real renderer's frames for the config asked, rendered once
+        asked.append(cfg)
+        return rendered_door(cfg.seed)
+
+    monkeypatch.setattr(services.vision.media, "render_door", render_once)
     out = tmp_path / "door.avi"
     assert main(["vision", "render-door", str(out), "--seed", "2"]) == 0
+    assert asked == [DoorConfig(seed=2)]
     video = cv2.VideoCapture(str(out))
     count = int(video.get(cv2.CAP_PROP_FRAME_COUNT))
     video.release()
     assert count == script(DoorConfig(seed=2)).num_frames
-    assert (tmp_path / "door.avi.truth.json").is_file()
+    truth = rendered_door(2)[1]
+    written = json.loads((tmp_path / "door.avi.truth.json").read_text())
+    assert written == json.loads(json.dumps(truth.to_json()))
     assert "door opened to" in capsys.readouterr().out
