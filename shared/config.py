@@ -3,7 +3,8 @@
 Precedence, lowest first: dataclass defaults, the TOML file (``--config FILE``), environment
 variables ``IMITATE_<SERVICE>_<FIELD>`` (a nested field joined by a double underscore, e.g.
 ``IMITATE_ROBOT_LINK__PORT_URL``), then ``--cfg key:value`` flags. Values are converted to the
-field's type, and the dataclass's ``__post_init__`` validates the result.
+field's type, and the dataclass's ``__post_init__`` validates the result with `require` and
+`require_positive`, the checks the services' configurations share.
 """
 
 from __future__ import annotations
@@ -22,6 +23,18 @@ C = TypeVar("C")
 
 class ConfigError(ValueError):
     """A configuration value that does not fit its field; the message says which and why."""
+
+
+def require(ok: bool, message: str) -> None:
+    """Raise ``ValueError(message)`` unless ``ok``: one check of a config's ``__post_init__``."""
+    if not ok:
+        raise ValueError(message)
+
+
+def require_positive(name: str, value: float) -> None:
+    """Raise ``ValueError`` naming the field ``name`` unless ``value > 0`` (NaN is not)."""
+    if not value > 0:
+        raise ValueError(f"{name} must be > 0, got {value}")
 
 
 def load_config(

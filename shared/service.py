@@ -2,7 +2,9 @@
 
 A node supplies ``build(session, runtime)``, which declares its queryables, publishers and
 subscribers and returns what to undeclare at the end; :func:`serve` does the rest, so that every
-service starts, reports health and stops (within a second of SIGTERM) the same way.
+service starts, reports health and stops (within a second of SIGTERM) the same way. A service's
+``__main__`` is a `ServiceEntry`: its own flags and how they change its configuration, the rest
+(the shared flags, loading the configuration, logging, signals, exit codes) is the same for all.
 """
 
 from __future__ import annotations
@@ -12,11 +14,13 @@ import logging
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from dataclasses import KW_ONLY, dataclass
+from typing import Any, Generic, TypeVar
 
 import zenoh
 
-from shared.cli import setup_logging
+from shared.cli import add_common_args, service_config, setup_logging, zenoh_config
 from shared.config import ConfigError
 from shared.runtime import ServiceRuntime, stop_on_signals, wait_for_stop
 from shared.session import ZenohConfig, open_session
@@ -25,6 +29,7 @@ log = logging.getLogger(__name__)
 
 Cleanup = Callable[[], None]
 Build = Callable[[zenoh.Session, ServiceRuntime], Cleanup | None]
+C = TypeVar("C")
 
 
 def serve(
@@ -86,3 +91,63 @@ def run_main(
         print(f"imitate serve {service}: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+@dataclass(frozen=True)
+class ServiceEntry(Generic[C]):
+    """``imitate serve <service>`` (or ``python -m services.<service>``) for one service.
+
+    A service with flags of its own subclasses it and overrides `add_flags`, `configure` and
+    `run_args`; ``run`` is the node's ``run(cfg, zenoh_cfg, *, rerun, stop, duration_secs,
+    **run_args)``.
+    """
+
+    # The name under ``health/`` and in ``IMITATE_<SERVICE>_*``; the program is
+    # ``imitate serve <service>``.
+    service: str
+    # The service's configuration dataclass, loaded from ``--config``, environment and ``--cfg``.
+    config_type: type[C]
+    # The node's ``run``.
+    run: Callable[..., None]
+    _: KW_ONLY
+    # What ``--help`` says the service does.
+    description: str
+
+    def add_flags(self, parser: argparse.ArgumentParser) -> None:
+        """Add the service's own flags to ``parser`` (the shared ones follow); none here."""
+
+    def configure(self, cfg: C, args: argparse.Namespace) -> C:
+        """Return ``cfg`` with the service's own flags applied; unchanged here."""
+        del args
+        return cfg
+
+    def run_args(self, args: argparse.Namespace) -> Mapping[str, Any]:
+        """Return the keyword arguments of ``run`` that the service's own flags give; none here."""
+        del args
+        return {}
+
+    def build_parser(self) -> argparse.ArgumentParser:
+        """Return the parser of the service's flags, its own first."""
+        parser = argparse.ArgumentParser(
+            prog=f"imitate serve {self.service}", description=self.description
+        )
+        self.add_flags(parser)
+        add_common_args(parser)
+        return parser
+
+    def main(self, argv: list[str] | None = None) -> int:
+        """Run the service with ``argv``; return the exit code (2: a configuration error)."""
+        args = self.build_parser().parse_args(argv)
+
+        def body(stop: threading.Event) -> None:
+            cfg = service_config(self.config_type, args, service=self.service)
+            self.run(
+                self.configure(cfg, args),
+                zenoh_config(args),
+                rerun=args.rerun,
+                stop=stop,
+                duration_secs=args.duration_secs,
+                **self.run_args(args),
+            )
+
+        return run_main(self.service, args, body)

@@ -4,40 +4,36 @@ from __future__ import annotations
 
 import argparse
 import sys
-import threading
 from pathlib import Path
 
 from services.library.config import LibraryConfig
 from services.library.node import run, with_data_dir
-from shared.cli import add_common_args, service_config, zenoh_config
-from shared.service import run_main
+from shared.service import ServiceEntry
+
+DESCRIPTION = (
+    "Answer library/classify, library/learn, library/templates (and library/templates/<label>, "
+    "library/recall, library/export, library/import); segment percept/target into movements; "
+    "publish library/events."
+)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the parser of the library service's flags."""
-    parser = argparse.ArgumentParser(
-        prog="imitate serve library",
-        description="Answer library/classify, library/learn, library/templates (and "
-        "library/templates/<label>, library/recall, library/export, library/import); segment "
-        "percept/target into movements; publish library/events.",
-    )
-    parser.add_argument(
-        "--data-dir", type=Path, help="folder of library.sqlite (default: in memory only)"
-    )
-    add_common_args(parser)
-    return parser
+class LibraryEntry(ServiceEntry[LibraryConfig]):
+    """The library service's flag: ``--data-dir``, where its database lives."""
+
+    def add_flags(self, parser: argparse.ArgumentParser) -> None:
+        """Add ``--data-dir``."""
+        parser.add_argument(
+            "--data-dir", type=Path, help="folder of library.sqlite (default: in memory only)"
+        )
+
+    def configure(self, cfg: LibraryConfig, args: argparse.Namespace) -> LibraryConfig:
+        """Return ``cfg`` with its database in ``--data-dir``."""
+        return with_data_dir(cfg, args.data_dir)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the library service with ``argv``; return the exit code."""
-    args = build_parser().parse_args(argv)
-
-    def body(stop: threading.Event) -> None:
-        cfg = with_data_dir(service_config(LibraryConfig, args, service="library"), args.data_dir)
-        run(cfg, zenoh_config(args), rerun=args.rerun, stop=stop, duration_secs=args.duration_secs)
-
-    return run_main("library", args, body)
-
+ENTRY = LibraryEntry("library", LibraryConfig, run, description=DESCRIPTION)
+build_parser = ENTRY.build_parser
+main = ENTRY.main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -9,14 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from shared.config import require
+
 FEATURE_MODES = ("resampled", "paper")
 LOCAL_DISTANCES = ("sum", "product")
 PROJECTIONS = ("auto", "xy", "yz", "xz")
-
-
-def _check(ok: bool, message: str) -> None:
-    if not ok:
-        raise ValueError(message)
 
 
 @dataclass(frozen=True)
@@ -37,15 +34,15 @@ class SegmentationConfig:
     memory_size: int = 32
 
     def __post_init__(self) -> None:
-        _check(self.start_speed_m_per_s > 0, "start_speed_m_per_s must be > 0")
-        _check(
+        require(self.start_speed_m_per_s > 0, "start_speed_m_per_s must be > 0")
+        require(
             0 <= self.stop_speed_m_per_s <= self.start_speed_m_per_s,
             "stop_speed_m_per_s must be in [0, start_speed_m_per_s]",
         )
-        _check(self.pause_secs > 0, "pause_secs must be > 0")
-        _check(self.min_duration_secs >= 0, "min_duration_secs must be >= 0")
-        _check(self.min_points >= 2, "min_points must be >= 2")
-        _check(self.memory_size >= 1, "memory_size must be >= 1")
+        require(self.pause_secs > 0, "pause_secs must be > 0")
+        require(self.min_duration_secs >= 0, "min_duration_secs must be >= 0")
+        require(self.min_points >= 2, "min_points must be >= 2")
+        require(self.memory_size >= 1, "memory_size must be >= 1")
 
 
 @dataclass(frozen=True)
@@ -71,12 +68,12 @@ class FeatureConfig:
     projection: str = "auto"
 
     def __post_init__(self) -> None:
-        _check(self.resample_points >= 4, "resample_points must be >= 4")
-        _check(self.feature_mode in FEATURE_MODES, f"feature_mode must be one of {FEATURE_MODES}")
-        _check(self.paper_min_turn_rad >= 0, "paper_min_turn_rad must be >= 0")
-        _check(self.smoothing >= 0, "smoothing must be >= 0")
-        _check(0 < self.min_aspect <= 1, "min_aspect must be in (0, 1]")
-        _check(self.projection in PROJECTIONS, f"projection must be one of {PROJECTIONS}")
+        require(self.resample_points >= 4, "resample_points must be >= 4")
+        require(self.feature_mode in FEATURE_MODES, f"feature_mode must be one of {FEATURE_MODES}")
+        require(self.paper_min_turn_rad >= 0, "paper_min_turn_rad must be >= 0")
+        require(self.smoothing >= 0, "smoothing must be >= 0")
+        require(0 < self.min_aspect <= 1, "min_aspect must be in (0, 1]")
+        require(self.projection in PROJECTIONS, f"projection must be one of {PROJECTIONS}")
 
 
 @dataclass(frozen=True)
@@ -95,13 +92,13 @@ class MatchConfig:
     candidates: int = 5
 
     def __post_init__(self) -> None:
-        _check(
+        require(
             self.local_distance in LOCAL_DISTANCES,
             f"local_distance must be one of {LOCAL_DISTANCES}",
         )
-        _check(self.alpha > 0 and self.beta_rad > 0, "alpha and beta_rad must be > 0")
-        _check(self.band_radius is None or self.band_radius >= 0, "band_radius must be >= 0")
-        _check(self.candidates >= 1, "candidates must be >= 1")
+        require(self.alpha > 0 and self.beta_rad > 0, "alpha and beta_rad must be > 0")
+        require(self.band_radius is None or self.band_radius >= 0, "band_radius must be >= 0")
+        require(self.candidates >= 1, "candidates must be >= 1")
 
 
 @dataclass(frozen=True)
@@ -151,17 +148,17 @@ class TemplateConfig:
     max_templates_per_label: int = 16
 
     def __post_init__(self) -> None:
-        _check(self.lambda_position > 0, "lambda_position must be > 0")
-        _check(self.lambda_angle_rad > 0, "lambda_angle_rad must be > 0")
-        _check(self.sigma_prior_weight > 0, "sigma_prior_weight must be > 0")
-        _check(0 <= self.activation < 1, "activation must be in [0, 1)")
+        require(self.lambda_position > 0, "lambda_position must be > 0")
+        require(self.lambda_angle_rad > 0, "lambda_angle_rad must be > 0")
+        require(self.sigma_prior_weight > 0, "sigma_prior_weight must be > 0")
+        require(0 <= self.activation < 1, "activation must be in [0, 1)")
         for name in ("dc_threshold", "act_cluster_threshold", "act_feature_threshold"):
-            _check(0 <= getattr(self, name) < 1, f"{name} must be in [0, 1)")
-        _check(self.max_distance > 0, "max_distance must be > 0")
-        _check(self.max_novelty_score > 0, "max_novelty_score must be > 0")
-        _check(self.rival_cap_distance > 0, "rival_cap_distance must be > 0")
-        _check(self.merge_distance > 0, "merge_distance must be > 0")
-        _check(self.max_templates_per_label >= 1, "max_templates_per_label must be >= 1")
+            require(0 <= getattr(self, name) < 1, f"{name} must be in [0, 1)")
+        require(self.max_distance > 0, "max_distance must be > 0")
+        require(self.max_novelty_score > 0, "max_novelty_score must be > 0")
+        require(self.rival_cap_distance > 0, "rival_cap_distance must be > 0")
+        require(self.merge_distance > 0, "merge_distance must be > 0")
+        require(self.max_templates_per_label >= 1, "max_templates_per_label must be >= 1")
 
 
 @dataclass(frozen=True)
@@ -182,4 +179,4 @@ class LibraryConfig:
     novel_label_prefix: str = "movement_"
 
     def __post_init__(self) -> None:
-        _check(bool(self.novel_label_prefix), "novel_label_prefix must not be empty")
+        require(bool(self.novel_label_prefix), "novel_label_prefix must not be empty")

@@ -15,7 +15,7 @@ from services.robot.armpac import JointInfo
 from services.robot.faults import FaultConfig
 from services.robot.models import MODELS, ParamOverrides, RobotParams, require_model
 from services.robot.world_config import CameraConfig, WorldConfig
-from services.robot.world_config import require_positive as _positive
+from shared.config import require_positive
 
 # WorldConfig, CameraConfig, FaultConfig, RobotParams and ParamOverrides live in their own
 # modules; imported from here too.
@@ -82,7 +82,7 @@ class SimFaults:
         for name in ("garbage_every_n", "corrupt_every_n", "truncate_every_n"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0")
-        _positive("garbage_max_bytes", self.garbage_max_bytes)
+        require_positive("garbage_max_bytes", self.garbage_max_bytes)
 
 
 @dataclass(frozen=True)
@@ -152,13 +152,13 @@ class SimConfig:
     def __post_init__(self) -> None:
         require_model("model", self.model)
         for name in ("sip_cycle_secs", "physics_step_secs", "watchdog_secs", "battery_v"):
-            _positive(name, getattr(self, name))
+            require_positive(name, getattr(self, name))
         if self.physics_step_secs > self.sip_cycle_secs:
             raise ValueError("physics_step_secs must not exceed sip_cycle_secs")
         if self.reply_delay_secs < 0 or self.arm_power_settle_secs < 0 or self.arm_init_secs < 0:
             raise ValueError("reply_delay_secs, arm_power_settle_secs, arm_init_secs must be >= 0")
         if self.byte_rate_limit is not None:
-            _positive("byte_rate_limit", self.byte_rate_limit)
+            require_positive("byte_rate_limit", self.byte_rate_limit)
         if len(self.arm_joints) != 6:
             raise ValueError(
                 f"arm_joints needs 6 entries (5 joints + gripper), got {len(self.arm_joints)}"
@@ -167,7 +167,7 @@ class SimConfig:
             raise ValueError("sonar_per_cycle must be 0..16")
         for name in ("trans_vel_top_mmps", "rot_vel_top_degps"):
             if getattr(self, name) is not None:
-                _positive(name, getattr(self, name))
+                require_positive(name, getattr(self, name))
 
 
 @dataclass(frozen=True)
@@ -253,12 +253,12 @@ class PioneerConfig:
         if not 0.0 < self.pace_fraction <= 1.0:
             raise ValueError(f"pace_fraction must be in (0, 1], got {self.pace_fraction}")
         for name in ("baud", "watchdog_timeout_secs", "max_speed_mps", "max_accel_mps2"):
-            _positive(name, getattr(self, name))
+            require_positive(name, getattr(self, name))
         for name in ("max_omega_radps", "max_alpha_radps2", "connect_timeout_secs"):
-            _positive(name, getattr(self, name))
+            require_positive(name, getattr(self, name))
         for name in ("sync_timeout_secs", "link_timeout_secs", "pulse_interval_secs"):
-            _positive(name, getattr(self, name))
-        _positive("reconnect_backoff_secs", self.reconnect_backoff_secs)
+            require_positive(name, getattr(self, name))
+        require_positive("reconnect_backoff_secs", self.reconnect_backoff_secs)
         require_model("model", self.model, auto=True)
         require_model("fallback_model", self.fallback_model)
         # A bad override (not a positive number) is refused at start, not at the first connect.

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from services.robot.faults import FaultConfig
+from shared.config import require_positive
 
 
 @dataclass(frozen=True)
@@ -108,9 +109,3 @@ class CameraConfig:
             )
         if not 1 <= self.jpeg_quality <= 100:
             raise ValueError(f"jpeg_quality must be 1..100, got {self.jpeg_quality}")
-
-
-def require_positive(name: str, value: float) -> None:
-    """Raise ``ValueError`` naming ``name`` unless ``value > 0``."""
-    if not value > 0:
-        raise ValueError(f"{name} must be > 0, got {value}")

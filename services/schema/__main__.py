@@ -4,51 +4,43 @@ from __future__ import annotations
 
 import argparse
 import sys
-import threading
+from collections.abc import Mapping
 from dataclasses import replace
 
 from services.schema.config import SchemaConfig
 from services.schema.node import run
-from shared.cli import add_common_args, service_config, zenoh_config
-from shared.service import run_main
+from shared.service import ServiceEntry
+
+DESCRIPTION = (
+    "Answer schema/fk, schema/ik, schema/path and schema/info; follow percept/target with the "
+    "arm (immediate imitation)."
+)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the parser of the schema service's flags."""
-    parser = argparse.ArgumentParser(
-        prog="imitate serve schema",
-        description="Answer schema/fk, schema/ik, schema/path and schema/info; follow "
-        "percept/target with the arm (immediate imitation).",
-    )
-    parser.add_argument(
-        "--arm", help="arm description: project TOML/JSON or URDF (default Pioneer)"
-    )
-    parser.add_argument(
-        "--no-follow", action="store_true", help="do not follow percept/target with the arm"
-    )
-    add_common_args(parser)
-    return parser
+class SchemaEntry(ServiceEntry[SchemaConfig]):
+    """The schema service's flags: ``--arm`` and ``--no-follow``."""
 
-
-def main(argv: list[str] | None = None) -> int:
-    """Run the schema service with ``argv``; return the exit code."""
-    args = build_parser().parse_args(argv)
-
-    def body(stop: threading.Event) -> None:
-        cfg = service_config(SchemaConfig, args, service="schema")
-        if args.arm is not None:
-            cfg = replace(cfg, arm_path=args.arm)
-        run(
-            cfg,
-            zenoh_config(args),
-            follow=not args.no_follow,
-            rerun=args.rerun,
-            stop=stop,
-            duration_secs=args.duration_secs,
+    def add_flags(self, parser: argparse.ArgumentParser) -> None:
+        """Add ``--arm`` and ``--no-follow``."""
+        parser.add_argument(
+            "--arm", help="arm description: project TOML/JSON or URDF (default Pioneer)"
+        )
+        parser.add_argument(
+            "--no-follow", action="store_true", help="do not follow percept/target with the arm"
         )
 
-    return run_main("schema", args, body)
+    def configure(self, cfg: SchemaConfig, args: argparse.Namespace) -> SchemaConfig:
+        """Return ``cfg`` with ``--arm`` as its arm description."""
+        return cfg if args.arm is None else replace(cfg, arm_path=args.arm)
 
+    def run_args(self, args: argparse.Namespace) -> Mapping[str, object]:
+        """Return ``follow`` for ``run``: off with ``--no-follow``."""
+        return {"follow": not args.no_follow}
+
+
+ENTRY = SchemaEntry("schema", SchemaConfig, run, description=DESCRIPTION)
+build_parser = ENTRY.build_parser
+main = ENTRY.main
 
 if __name__ == "__main__":
     sys.exit(main())

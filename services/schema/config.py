@@ -5,12 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from shared.config import require_positive
+
 OrientationMode = Literal["full", "approach"]
-
-
-def _positive(name: str, value: float) -> None:
-    if not value > 0:
-        raise ValueError(f"{name} must be > 0, got {value}")
 
 
 @dataclass(frozen=True)
@@ -58,7 +55,7 @@ class IkConfig:
             "singular_threshold_m",
             "orientation_weight_m_per_rad",
         ):
-            _positive(name, getattr(self, name))
+            require_positive(name, getattr(self, name))
         if self.max_iterations < 1 or self.restarts < 0 or self.stall_iterations < 1:
             raise ValueError("max_iterations >= 1, restarts >= 0 and stall_iterations >= 1")
         if not 0 <= self.min_iterations <= self.max_iterations:
@@ -106,7 +103,7 @@ class FitConfig:
 
     def __post_init__(self) -> None:
         if self.extent_m is not None:
-            _positive("extent_m", self.extent_m)
+            require_positive("extent_m", self.extent_m)
 
 
 @dataclass(frozen=True)
@@ -126,7 +123,7 @@ class StreamConfig:
     def __post_init__(self) -> None:
         if self.baud <= 0 or self.bytes_per_joint_command <= 0:
             raise ValueError("baud and bytes_per_joint_command must be > 0")
-        _positive("max_age_secs", self.max_age_secs)
+        require_positive("max_age_secs", self.max_age_secs)
         if self.deadband_rad < 0:
             raise ValueError("deadband_rad must be >= 0")
 

@@ -4,52 +4,44 @@ from __future__ import annotations
 
 import argparse
 import sys
-import threading
+from collections.abc import Mapping
 from dataclasses import replace
 
 from services.vision.config import VisionServiceConfig
 from services.vision.node import run
 from shared import keys
-from shared.cli import add_common_args, service_config, zenoh_config
-from shared.service import run_main
+from shared.service import ServiceEntry
+
+DESCRIPTION = (
+    "Watch a demonstrator and publish percept/markers, percept/demonstrator, percept/target and "
+    "percept/objects per frame."
+)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the parser of the vision service's flags."""
-    parser = argparse.ArgumentParser(
-        prog="imitate serve vision",
-        description="Watch a demonstrator and publish percept/markers, percept/demonstrator, "
-        "percept/target and percept/objects per frame.",
-    )
-    parser.add_argument(
-        "--source",
-        help="demo (default: a rendered demonstration), a camera index, a video, an image "
-        f"folder, a stream URL, or zenoh:KEY (frames on KEY; zenoh: = {keys.ROBOT_CAMERA})",
-    )
-    parser.add_argument("--num-frames", type=int, help="stop publishing after this many frames")
-    add_common_args(parser)
-    return parser
+class VisionEntry(ServiceEntry[VisionServiceConfig]):
+    """The vision service's flags: ``--source`` and ``--num-frames``."""
 
-
-def main(argv: list[str] | None = None) -> int:
-    """Run the vision service with ``argv``; return the exit code."""
-    args = build_parser().parse_args(argv)
-
-    def body(stop: threading.Event) -> None:
-        cfg = service_config(VisionServiceConfig, args, service="vision")
-        if args.source is not None:
-            cfg = replace(cfg, source=args.source)
-        run(
-            cfg,
-            zenoh_config(args),
-            rerun=args.rerun,
-            stop=stop,
-            duration_secs=args.duration_secs,
-            num_frames=args.num_frames,
+    def add_flags(self, parser: argparse.ArgumentParser) -> None:
+        """Add ``--source`` and ``--num-frames``."""
+        parser.add_argument(
+            "--source",
+            help="demo (default: a rendered demonstration), a camera index, a video, an image "
+            f"folder, a stream URL, or zenoh:KEY (frames on KEY; zenoh: = {keys.ROBOT_CAMERA})",
         )
+        parser.add_argument("--num-frames", type=int, help="stop publishing after this many frames")
 
-    return run_main("vision", args, body)
+    def configure(self, cfg: VisionServiceConfig, args: argparse.Namespace) -> VisionServiceConfig:
+        """Return ``cfg`` with ``--source`` as its frame source."""
+        return cfg if args.source is None else replace(cfg, source=args.source)
 
+    def run_args(self, args: argparse.Namespace) -> Mapping[str, object]:
+        """Return ``num_frames`` for ``run``, from ``--num-frames``."""
+        return {"num_frames": args.num_frames}
+
+
+ENTRY = VisionEntry("vision", VisionServiceConfig, run, description=DESCRIPTION)
+build_parser = ENTRY.build_parser
+main = ENTRY.main
 
 if __name__ == "__main__":
     sys.exit(main())
