@@ -6,13 +6,14 @@ value percentiles become the new range, with margins for lighting changes. Hue i
 the circle: it is rotated so that the seed's hue sits at 90 before taking percentiles, so red
 (hue near 0 and 179) comes out as a wrapping range. The result is then checked with the real
 detector: each marker must be found where it was given, and no range may also match another
-marker's position.
+marker's position. The background (every pixel outside the given regions) narrows each marker's
+range where it matches it too (``calibrate_background``), and the markers' median blob area
+becomes the detector's ``marker_area_px``.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -22,8 +23,29 @@ from typing import Any
 import cv2
 import numpy as np
 
-from services.vision.config import ColourRange, DetectorConfig, VisionConfig
+from services.vision.calibrate_background import BackgroundMatch, tighten_ranges
+from services.vision.calibrate_io import (
+    apply_ranges,
+    apply_ranges_to_detector,
+    load_marker_area,
+    load_positions,
+    load_ranges,
+)
+from services.vision.config import MARKER_NAMES, ColourRange, DetectorConfig, VisionConfig
 from services.vision.detect import Detector, detect, threshold
+
+__all__ = [
+    "CalibrationResult",
+    "CalibrationSettings",
+    "MarkerCalibration",
+    "apply_ranges",
+    "apply_ranges_to_detector",
+    "calibrate",
+    "calibrate_files",
+    "load_marker_area",
+    "load_positions",
+    "load_ranges",
+]
 
 # Region growing: hue within this of the seed's (OpenCV units), saturation at least this share.
 _GROW_HUE = 12
@@ -75,6 +97,10 @@ class CalibrationResult:
     """Ranges learnt for every name given, with per-name checks."""
 
     markers: tuple[MarkerCalibration, ...]
+    # The markers' median blob area with the learnt ranges, pixels; None: none was found.
+    marker_area_px: float | None = None
+    # Background pixels each marker's range matched before and after tightening.
+    background: tuple[BackgroundMatch, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -95,7 +121,9 @@ class CalibrationResult:
                 nested["markers"][name] = dataclasses.asdict(colour)
             else:
                 nested["objects"][name] = {"colour": dataclasses.asdict(colour)}
-        report = {
+        if self.marker_area_px is not None:
+            nested["marker_area_px"] = round(self.marker_area_px, 1)
+        report: dict[str, Any] = {
             m.name: {
                 "ok": m.ok,
                 "error_px": m.error_px,
@@ -104,6 +132,8 @@ class CalibrationResult:
             }
             for m in self.markers
         }
+        for b in self.background:
+            report[b.name]["background_px"] = {"before": b.before_px, "after": b.after_px}
         return {"detector": nested, "report": report}
 
 
@@ -154,8 +184,19 @@ def calibrate(
         if sample is not None:
             samples[name] = sample
     _separate_hues(samples)
-    ranges = {n: sample.colour() for n, sample in samples.items()}
+    ranges, background = tighten_ranges(
+        hsv,
+        {n: sample.colour() for n, sample in samples.items()},
+        positions_px=positions_px,
+        marker_names=MARKER_NAMES,
+    )
     found = detect(frame_bgr, Detector(apply_ranges_to_detector(cfg, ranges)))
+    areas = [
+        b.area_px
+        for name in MARKER_NAMES
+        for b in found.get(name, [])[:1]
+        if name in positions_px and math.dist((b.u_px, b.v_px), positions_px[name]) < 4.0
+    ]
     reports = []
     for name, message in messages.items():
         colour = ranges.get(name)
@@ -168,7 +209,11 @@ def calibrate(
                 message = "no blob found at the position with the learnt range"
         pixels = samples[name].pixels if name in samples else 0
         reports.append(MarkerCalibration(name, colour, pixels, error, conflicts, message))
-    return CalibrationResult(markers=tuple(reports))
+    return CalibrationResult(
+        markers=tuple(reports),
+        marker_area_px=float(np.median(areas)) if areas else None,
+        background=background,
+    )
 
 
 def _learn_one(
@@ -258,51 +303,6 @@ def _conflicts(
         ):
             hits.append(other)
     return tuple(hits)
-
-
-def apply_ranges_to_detector(
-    cfg: DetectorConfig, ranges: Mapping[str, ColourRange]
-) -> DetectorConfig:
-    """Return ``cfg`` with the given marker and object colours replaced."""
-    markers = {n: ranges[n] for n, _ in cfg.markers.items() if n in ranges}
-    objects = {
-        n: dataclasses.replace(spec, colour=ranges[n])
-        for n, spec in cfg.objects.items()
-        if n in ranges
-    }
-    return dataclasses.replace(
-        cfg,
-        markers=dataclasses.replace(cfg.markers, **markers),
-        objects=dataclasses.replace(cfg.objects, **objects),
-    )
-
-
-def apply_ranges(cfg: VisionConfig, ranges: Mapping[str, ColourRange]) -> VisionConfig:
-    """Return ``cfg`` with the given colours in its detector."""
-    return dataclasses.replace(cfg, detector=apply_ranges_to_detector(cfg.detector, ranges))
-
-
-def load_positions(path: str | Path) -> dict[str, tuple[float, float]]:
-    """Read ``{name: [u, v]}`` from a JSON file.
-
-    Raises:
-        ValueError: when the file is not such an object.
-    """
-    data = json.loads(Path(path).read_text())
-    if not isinstance(data, dict) or not all(
-        isinstance(v, list | tuple) and len(v) == 2 and all(isinstance(c, int | float) for c in v)
-        for v in data.values()
-    ):
-        raise ValueError(f"{path}: expected a JSON object {{name: [u, v]}}, pixels")
-    return {str(k): (float(v[0]), float(v[1])) for k, v in data.items()}
-
-
-def load_ranges(path: str | Path) -> dict[str, ColourRange]:
-    """Read the ranges written from ``CalibrationResult.to_json()``: name -> range."""
-    data = json.loads(Path(path).read_text()).get("detector", {})
-    ranges = {n: ColourRange(**c) for n, c in data.get("markers", {}).items()}
-    ranges.update({n: ColourRange(**o["colour"]) for n, o in data.get("objects", {}).items()})
-    return ranges
 
 
 def calibrate_files(

@@ -64,9 +64,15 @@ def _config(ranges: Path | None) -> VisionConfig:
     cfg = VisionConfig()
     if ranges is None:
         return cfg
-    from services.vision.calibrate import apply_ranges, load_ranges
+    import dataclasses
 
-    return apply_ranges(cfg, load_ranges(ranges))
+    from services.vision.calibrate import apply_ranges, load_marker_area, load_ranges
+
+    cfg = apply_ranges(cfg, load_ranges(ranges))
+    area = load_marker_area(ranges)
+    if area is None:
+        return cfg
+    return dataclasses.replace(cfg, detector=dataclasses.replace(cfg.detector, marker_area_px=area))
 
 
 def _track(args: argparse.Namespace) -> int:

@@ -26,6 +26,8 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Literal
 
+from services.vision.shape import ShapeLimits
+
 MARKER_NAMES = ("head", "neck", "shoulder", "elbow", "wrist")
 OBJECT_NAMES = ("fridge_handle", "cylinder")
 # Pioneer Arm reach from the base-rotation axis, a1 + a2 + d4 + d6 (docs/arcos.md §6.1).
@@ -155,6 +157,13 @@ class DetectorConfig:
     refine_margin_px: int = 4
     # Side of the square opening kernel that removes speckle, pixels (0 or 1: no opening).
     open_kernel_px: int = 3
+    # A marker's area in the image, pixels (a 14 px disc; calibration measures it): blobs far
+    # from it, box-like, elongated or ragged ones are not markers (``shape``).
+    marker_area_px: float = 150.0
+    # The shape cues' bands.
+    marker_shape: ShapeLimits = field(default_factory=ShapeLimits)
+    # A track with no good blob near its prediction looks again this far around it, pixels.
+    near_search_px: float = 24.0
 
     def __post_init__(self) -> None:
         if not 1 <= self.coarse_scale <= 8:
@@ -163,6 +172,8 @@ class DetectorConfig:
             raise ValueError("need 0 < min_marker_area_px < max_marker_area_px")
         if not 0 < self.min_object_area_px < self.max_object_area_px:
             raise ValueError("need 0 < min_object_area_px < max_object_area_px")
+        if not self.min_marker_area_px <= self.marker_area_px <= self.max_marker_area_px:
+            raise ValueError("marker_area_px must lie between min_ and max_marker_area_px")
         if self.max_candidates < 1 or self.refine_margin_px < 1 or self.open_kernel_px < 0:
             raise ValueError("max_candidates >= 1, refine_margin_px >= 1, open_kernel_px >= 0")
 
@@ -189,6 +200,13 @@ class TrackerConfig:
     max_coast_frames: int = 15
     # Confidence multiplied by this for each frame without a measurement.
     confidence_decay: float = 0.85
+    # Highest confidence of a track not measured this frame (coasting, or an inferred elbow)
+    # and of a tentative one: below 0.5, since a prediction is not a sighting.
+    coast_confidence: float = 0.45
+    tentative_confidence: float = 0.4
+    # A coasting track with no blob near its prediction searches the whole frame after this
+    # many frames (a track that followed the wrong blob or lost its marker re-acquires).
+    reacquire_after_misses: int = 2
     # Velocity multiplied by this for each frame without a measurement: a hidden hand is more
     # likely to have slowed or turned than to go on in a straight line.
     coast_velocity_decay: float = 0.7
@@ -196,6 +214,8 @@ class TrackerConfig:
     nominal_dt_secs: float = 1.0 / 30.0
     # Frames of limb lengths collected before the body model judges blobs.
     body_warmup_frames: int = 5
+    # Limb lengths are learnt only from frames where both ends are at least this confident.
+    learn_min_confidence: float = 0.9
     # A limb may look shorter (foreshortening) down to this share of its learnt length.
     min_limb_ratio: float = 0.55
     # A limb may look longer than its learnt length up to this factor.
@@ -241,6 +261,9 @@ class CorrespondenceConfig:
     clamp_fraction: float = 0.97
     # Mirror effect: the demonstrator's left arm drives the robot's right side (eq. 4, -k).
     mirror: bool = True
+    # No target is published below this confidence (the lower of shoulder and wrist): a
+    # coasting or doubtful marker is a guess, and the arm and the library follow every target.
+    min_confidence: float = 0.5
 
     def __post_init__(self) -> None:
         if self.metres_per_pixel is not None and not self.metres_per_pixel > 0:

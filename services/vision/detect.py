@@ -4,21 +4,42 @@ Two passes keep it fast and precise. The coarse pass shrinks the frame (``coarse
 converts it to HSV once and labels every colour at once with three lookup tables (one bit per
 colour, eight colours per byte), then finds connected components per colour. The fine pass
 re-thresholds a small window around each coarse blob at full resolution, opens it to remove
-speckle and takes the component's centroid, a sub-pixel mean of its pixel coordinates.
+speckle and takes the component's centroid, a sub-pixel mean of its pixel coordinates. A
+marker's component must also look like a marker (``shape``: a small round blob of the expected
+size): boxes of the same hue family, strips and merged regions are dropped, and the best-shaped
+component of a window is kept, not the largest; its quality (0..1) goes with the blob. Objects
+keep the largest component.
 
 Pixel convention: the centre of pixel (column c, row r) is (u, v) = (c, r).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
+from services.vision.colour_masks import BITS_PER_GROUP, build_luts, colour_bounds, threshold
 from services.vision.config import ColourRange, DetectorConfig
+from services.vision.shape import ShapeLimits, marker_quality
 
-_BITS_PER_GROUP = 8
+__all__ = [
+    "Blob",
+    "ColourClass",
+    "Detector",
+    "build_luts",
+    "colour_bounds",
+    "detect",
+    "detect_near",
+    "threshold",
+]
+# A window whose best component is below this quality, or that holds a component too big for a
+# marker, may hold a marker merged with a region of another shade of its hue: the window is
+# split into narrow bands around its main hues (half-width, hue units).
+_SPLIT_BELOW_QUALITY = 0.5
+_SPLIT_HALF_WIDTH = 5
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,6 +55,8 @@ class Blob:
     width_px: float
     # Height of the bounding box, pixels.
     height_px: float
+    # How much it looks like a marker, 0..1 (``shape.marker_quality``); 1 for objects.
+    quality: float = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,52 +67,9 @@ class ColourClass:
     colour: ColourRange
     min_area_px: float
     max_area_px: float
-
-
-def colour_bounds(colour: ColourRange) -> list[tuple[tuple[int, int, int], tuple[int, int, int]]]:
-    """Return the ``cv2.inRange`` boxes of one colour: two when its hue wraps through 0."""
-    s_v_lo, s_v_hi = (colour.s_lo, colour.v_lo), (colour.s_hi, colour.v_hi)
-    if colour.wraps:
-        return [
-            ((colour.h_lo, *s_v_lo), (179, *s_v_hi)),
-            ((0, *s_v_lo), (colour.h_hi, *s_v_hi)),
-        ]
-    return [((colour.h_lo, *s_v_lo), (colour.h_hi, *s_v_hi))]
-
-
-def threshold(hsv: np.ndarray, colour: ColourRange) -> np.ndarray:
-    """Return the uint8 mask (255 inside) of ``colour`` in an HSV image.
-
-    Args:
-        hsv: (h, w, 3) uint8 HSV image, OpenCV units.
-        colour: the HSV box.
-    """
-    boxes = colour_bounds(colour)
-    mask = cv2.inRange(hsv, boxes[0][0], boxes[0][1])
-    for lo, hi in boxes[1:]:
-        mask = cv2.bitwise_or(mask, cv2.inRange(hsv, lo, hi))
-    return mask
-
-
-def build_luts(colours: list[ColourRange]) -> np.ndarray:
-    """Return (3, 256) uint8 tables, bit i of entry x set when channel value x fits colour i.
-
-    Args:
-        colours: at most 8 colours.
-    """
-    if len(colours) > _BITS_PER_GROUP:
-        raise ValueError(f"one lookup group holds at most 8 colours, got {len(colours)}")
-    luts = np.zeros((3, 256), np.uint8)
-    hue = np.arange(256)
-    for bit, colour in enumerate(colours):
-        if colour.wraps:
-            in_hue = (hue >= colour.h_lo) | (hue <= colour.h_hi)
-        else:
-            in_hue = (hue >= colour.h_lo) & (hue <= colour.h_hi)
-        luts[0, in_hue] |= np.uint8(1 << bit)
-        luts[1, colour.s_lo : colour.s_hi + 1] |= np.uint8(1 << bit)
-        luts[2, colour.v_lo : colour.v_hi + 1] |= np.uint8(1 << bit)
-    return luts
+    # A marker's expected area, pixels, and the shape cues it is judged by; None: an object.
+    expected_area_px: float | None = None
+    shape: ShapeLimits | None = None
 
 
 class Detector:
@@ -99,7 +79,14 @@ class Detector:
         """Prepare the colour classes (markers then objects) of ``cfg``."""
         self.cfg = cfg
         marker_classes = [
-            ColourClass(name, colour, cfg.min_marker_area_px, cfg.max_marker_area_px)
+            ColourClass(
+                name,
+                colour,
+                cfg.min_marker_area_px,
+                cfg.max_marker_area_px,
+                expected_area_px=cfg.marker_area_px,
+                shape=cfg.marker_shape,
+            )
             for name, colour in cfg.markers.items()
         ]
         object_classes = [
@@ -108,8 +95,8 @@ class Detector:
         ]
         self.classes: tuple[ColourClass, ...] = (*marker_classes, *object_classes)
         self.groups: list[tuple[tuple[ColourClass, ...], np.ndarray]] = []
-        for i in range(0, len(self.classes), _BITS_PER_GROUP):
-            group = self.classes[i : i + _BITS_PER_GROUP]
+        for i in range(0, len(self.classes), BITS_PER_GROUP):
+            group = self.classes[i : i + BITS_PER_GROUP]
             self.groups.append((group, build_luts([c.colour for c in group])))
         k = cfg.open_kernel_px
         self.kernel = np.ones((k, k), np.uint8) if k >= 2 else None
@@ -146,8 +133,34 @@ def detect(frame_bgr: np.ndarray, detector: Detector) -> dict[str, list[Blob]]:
                 _window(box, sx, sy, margin=cfg.refine_margin_px, size=(w, h)) for box in boxes
             ]
             blobs = [_refine(frame_bgr, win, cls, kernel=detector.kernel) for win in windows]
-            found[cls.name] = _dedupe([b for b in blobs if b is not None])
+            found[cls.name] = _dedupe([b for b in blobs if b is not None])[: cfg.max_candidates]
     return found
+
+
+def detect_near(
+    frame_bgr: np.ndarray,
+    detector: Detector,
+    name: str,
+    *,
+    uv_px: tuple[float, float],
+    radius_px: float,
+) -> Blob | None:
+    """Look for marker ``name`` in a window around ``uv_px`` only (a track's prediction).
+
+    The whole-frame pass skips regions far larger than a marker; a marker merged with one (a
+    box of its hue family behind it) is then only found here, where the window cuts the region
+    down and the hue split separates the two.
+    """
+    cls = next((c for c in detector.classes if c.name == name), None)
+    if cls is None:
+        return None
+    h, w = frame_bgr.shape[:2]
+    r = round(radius_px)
+    x0, y0 = max(0, round(uv_px[0]) - r), max(0, round(uv_px[1]) - r)
+    x1, y1 = min(w, round(uv_px[0]) + r + 1), min(h, round(uv_px[1]) + r + 1)
+    if x1 - x0 < 3 or y1 - y0 < 3:
+        return None
+    return _refine(frame_bgr, (x0, y0, x1, y1), cls, kernel=detector.kernel)
 
 
 def _coarse_boxes(
@@ -167,7 +180,13 @@ def _coarse_boxes(
     stats[:, cv2.CC_STAT_TOP] += y
     # Coarse areas shrink blurred edges, so the floor is half the full-resolution one.
     area_full = stats[:, cv2.CC_STAT_AREA] * px_per_coarse
-    keep = (area_full >= 0.5 * cls.min_area_px) & (area_full <= 1.5 * cls.max_area_px)
+    high = 1.5 * cls.max_area_px
+    if cls.expected_area_px is not None and cls.shape is not None:
+        # A marker merged with a background region may still split at full resolution, so
+        # regions a few times a marker's size are refined; boxes larger than that are not.
+        high = min(high, 4.0 * cls.shape.area_ratio_limit[1] * cls.expected_area_px)
+        limit *= 2
+    keep = (area_full >= 0.5 * cls.min_area_px) & (area_full <= high)
     stats = stats[keep]
     order = np.argsort(-stats[:, cv2.CC_STAT_AREA], kind="stable")[:limit]
     return [stats[i] for i in order]
@@ -192,16 +211,26 @@ def _refine(
     *,
     kernel: np.ndarray | None,
 ) -> Blob | None:
-    """Re-threshold one window at full resolution and return its largest component."""
+    """Re-threshold one window at full resolution; return its object or most marker-like blob."""
     x0, y0, x1, y1 = window
     hsv = cv2.cvtColor(frame_bgr[y0:y1, x0:x1], cv2.COLOR_BGR2HSV)
-    mask = threshold(hsv, cls.colour)
-    if kernel is not None:
-        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
-    count, _, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    if count <= 1:
+    mask, stats, centroids = _components(hsv, cls.colour, kernel=kernel)
+    if len(stats) <= 1:
         return None
-    j = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    quality = 1.0
+    if cls.expected_area_px is None or cls.shape is None:
+        j = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    else:
+        j, quality, key = _best_marker_component(stats, cls, size=mask.shape)
+        merged = stats[1:, cv2.CC_STAT_AREA] > cls.shape.area_ratio_ok[1] * cls.expected_area_px
+        if quality < _SPLIT_BELOW_QUALITY or merged.any():
+            for sub in _hue_peaks(hsv[:, :, 0][mask > 0], cls.colour):
+                _, sub_stats, sub_centroids = _components(hsv, sub, kernel=kernel)
+                k, q, sub_key = _best_marker_component(sub_stats, cls, size=mask.shape)
+                if sub_key > key:
+                    stats, centroids, j, quality, key = sub_stats, sub_centroids, k, q, sub_key
+        if quality <= 0.0:
+            return None
     area = float(stats[j, cv2.CC_STAT_AREA])
     if not cls.min_area_px <= area <= cls.max_area_px:
         return None
@@ -212,7 +241,79 @@ def _refine(
         area_px=area,
         width_px=area / height,
         height_px=height,
+        quality=quality,
     )
+
+
+def _components(
+    hsv: np.ndarray, colour: ColourRange, *, kernel: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return the (opened) mask of ``colour``, its components' stats and centroids."""
+    mask = threshold(hsv, colour)
+    if kernel is not None:
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
+    _, _, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    return mask, stats, centroids
+
+
+def _hue_peaks(hues: np.ndarray, colour: ColourRange) -> list[ColourRange]:
+    """Return narrow sub-ranges around the two main hues of a region that matched ``colour``.
+
+    A marker touching a box of another shade of its hue makes one region of two hues; each
+    peak's narrow band may then hold the marker alone. Saturation and value stay as they were.
+    """
+    width = (colour.h_hi - colour.h_lo) % 180
+    if width < 2 * _SPLIT_HALF_WIDTH or len(hues) == 0:
+        return []
+    offsets = (hues.astype(np.int32) - colour.h_lo) % 180
+    counts = np.convolve(np.bincount(offsets, minlength=width + 1), np.ones(3), mode="same")
+    first = int(np.argmax(counts))
+    counts[max(0, first - _SPLIT_HALF_WIDTH) : first + _SPLIT_HALF_WIDTH + 1] = 0
+    peaks = [first] + ([int(np.argmax(counts))] if counts.max() > 0 else [])
+    return [
+        ColourRange(
+            h_lo=(colour.h_lo + max(0, p - _SPLIT_HALF_WIDTH)) % 180,
+            h_hi=(colour.h_lo + min(width, p + _SPLIT_HALF_WIDTH)) % 180,
+            s_lo=colour.s_lo,
+            s_hi=colour.s_hi,
+            v_lo=colour.v_lo,
+            v_hi=colour.v_hi,
+        )
+        for p in peaks
+    ]
+
+
+def _best_marker_component(
+    stats: np.ndarray, cls: ColourClass, *, size: tuple[int, ...]
+) -> tuple[int, float, float]:
+    """Return (label, quality, key) of the most marker-like component (quality 0: none is).
+
+    The key is the quality less a share for the component's distance from the window's centre.
+
+    A component touching the window's edge is cut by it (part of something larger, or a marker
+    half out of view, whose centroid would be off): it is never a marker. Of equally good
+    components the one nearest the window's centre (the coarse blob, or the prediction) wins.
+    """
+    best, best_quality, best_key = 0, 0.0, 0.0
+    if cls.expected_area_px is None or cls.shape is None:
+        return best, best_quality, best_key
+    h, w = size[0], size[1]
+    for j in range(1, len(stats)):
+        x, y, bw, bh = (int(stats[j, k]) for k in range(4))
+        if x == 0 or y == 0 or x + bw == w or y + bh == h:
+            continue
+        quality = marker_quality(
+            area_px=float(stats[j, cv2.CC_STAT_AREA]),
+            box_w_px=float(bw),
+            box_h_px=float(bh),
+            expected_area_px=cls.expected_area_px,
+            limits=cls.shape,
+        )
+        off = math.hypot((x + bw / 2) / w - 0.5, (y + bh / 2) / h - 0.5)
+        key = quality * (1.0 - 0.5 * off)
+        if key > best_key:
+            best, best_quality, best_key = j, quality, key
+    return best, best_quality, best_key
 
 
 def _dedupe(blobs: list[Blob]) -> list[Blob]:

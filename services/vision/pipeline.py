@@ -23,6 +23,7 @@ from services.vision.correspondence import DEFAULT_RPY_RAD, ArmTarget, correspon
 from services.vision.detect import Blob, Detector, detect
 from services.vision.objects import ObjectSighting, sight_object
 from services.vision.results import DemonstratorResult, FrameResult, JointResult, MarkerResult
+from services.vision.search import search_near_tracks
 from services.vision.sources import open_source
 from services.vision.tracking import Track
 
@@ -78,7 +79,14 @@ def process_frame(
     if image is None:
         update_body(state.body, {}, dt_secs=dt, cfg=cfg.tracker)
         return _empty_result(seq, t, size=size, reason=reason)
-    blobs = detect(image, state.detector)
+    blobs = search_near_tracks(
+        image,
+        state.body,
+        detect(image, state.detector),
+        detector=state.detector,
+        dt_secs=dt,
+        radius_px=cfg.detector.near_search_px,
+    )
     return process_blobs(blobs, state, cfg, stamp=(seq, t, dt), size=size)
 
 
@@ -244,6 +252,11 @@ def _target(state: PipelineState, cfg: VisionConfig) -> tuple[ArmTarget | None, 
         return None, 0.0
     if "tentative" in (shoulder.status, wrist.status):
         return None, 0.0
+    confidence = min(shoulder.confidence, wrist.confidence)
+    if confidence < cfg.correspondence.min_confidence:
+        # A guessed or doubtful hand is not sent: the arm and the library's segmentation
+        # would follow it (they take every percept/target they get).
+        return None, confidence
     elbow_uv = (elbow.u_px, elbow.v_px) if elbow is not None and elbow.active else None
     k = _scale(state, cfg, elbow_uv)
     if k is None:
@@ -258,7 +271,7 @@ def _target(state: PipelineState, cfg: VisionConfig) -> tuple[ArmTarget | None, 
     )
     if target.orientation_valid:
         state.last_rpy_rad = target.pose[3], target.pose[4], target.pose[5]
-    return target, min(shoulder.confidence, wrist.confidence)
+    return target, confidence
 
 
 def _scale(

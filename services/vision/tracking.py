@@ -7,6 +7,10 @@ few float operations, which matters at hundreds of frames per second.
 States: ``tentative`` (seen fewer than ``confirm_hits`` times in a row), ``tracked`` (seen this
 frame), ``coasting`` (not seen, moving on its prediction, confidence decaying) and ``missing``
 (not seen for more than ``max_coast_frames``; the next plausible blob starts a new track).
+
+Confidence says how near the truth the reported position is likely to be: a measured track
+takes its blob's confidence (shape quality and body consistency, ``body``), a tentative one
+stays below 0.5, and a coasting one starts below 0.5 (a prediction is a guess) and decays.
 """
 
 from __future__ import annotations
@@ -62,7 +66,7 @@ def start_track(
         p01=0.0,
         p11=cfg.initial_speed_sigma_px_s**2,
         status="tracked" if cfg.confirm_hits <= 1 else "tentative",
-        confidence=1.0 if cfg.confirm_hits <= 1 else 0.5,
+        confidence=1.0 if cfg.confirm_hits <= 1 else cfg.tentative_confidence,
     )
 
 
@@ -115,15 +119,17 @@ def correct(
     track.p11 = p11 - k1 * p01
 
 
-def record_hit(track: Track, area_px: float, cfg: TrackerConfig) -> None:
-    """Count a frame in which the track was measured (in place)."""
+def record_hit(
+    track: Track, area_px: float, cfg: TrackerConfig, *, confidence: float = 1.0
+) -> None:
+    """Count a frame in which the track was measured with a blob of this confidence (in place)."""
     track.measured = True
     track.misses = 0
     track.hits += 1
     track.area_px = area_px
     if track.status != "tentative" or track.hits >= cfg.confirm_hits:
         track.status = "tracked"
-        track.confidence = 1.0
+        track.confidence = confidence
 
 
 def record_miss(track: Track, cfg: TrackerConfig) -> None:
@@ -132,7 +138,7 @@ def record_miss(track: Track, cfg: TrackerConfig) -> None:
     if not track.active:
         return
     track.misses += 1
-    track.confidence *= cfg.confidence_decay
+    track.confidence = min(track.confidence, cfg.coast_confidence) * cfg.confidence_decay
     track.du_px_s *= cfg.coast_velocity_decay
     track.dv_px_s *= cfg.coast_velocity_decay
     if track.status == "tentative" or track.misses > cfg.max_coast_frames:

@@ -63,8 +63,9 @@ def test_coasting_decays_confidence_then_marks_missing() -> None:
         record_miss(track, CFG)
         confidences.append(track.confidence)
         assert track.status == "coasting"
+    # A prediction is not a sighting: below 0.5 from the first unseen frame, then decaying.
     assert confidences == pytest.approx(
-        [CFG.confidence_decay ** (i + 1) for i in range(len(confidences))]
+        [CFG.coast_confidence * CFG.confidence_decay ** (i + 1) for i in range(len(confidences))]
     )
     # The gate widens while coasting, so the marker can be found again after an occlusion.
     assert gate_distance(track, (track.u_px + 3 * CFG.min_gate_px, track.v_px), CFG) is not None

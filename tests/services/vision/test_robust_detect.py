@@ -1,0 +1,92 @@
+"""Markers told from background of a similar hue: shape and size cues, quality, calibration."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from services.vision.calibrate import calibrate, load_marker_area
+from services.vision.conditions import condition_config
+from services.vision.config import DetectorConfig
+from services.vision.detect import Detector, detect
+from services.vision.render import render
+from services.vision.shape import ShapeLimits, marker_quality
+
+GREEN = (60, 190, 40)
+OTHER_GREEN = (70, 200, 60)
+
+
+def canvas() -> np.ndarray:
+    img = np.empty((240, 320, 3), np.uint8)
+    img[:] = (128, 128, 128)
+    return img
+
+
+def disc(img: np.ndarray, u: float, v: float, r: float = 7.0) -> None:
+    cv2.circle(img, (round(u * 16), round(v * 16)), round(r * 16), GREEN, -1, cv2.LINE_AA, 4)
+
+
+@pytest.mark.parametrize(
+    ("area", "w", "h", "good"),
+    [
+        (154.0, 14.0, 14.0, True),  # a marker disc
+        (280.0, 23.0, 15.0, True),  # blurred into a stadium
+        (400.0, 20.0, 20.0, False),  # a box of the same hue: fills its box
+        (150.0, 30.0, 5.0, False),  # a strip
+        (900.0, 40.0, 35.0, False),  # a marker merged with a region
+        (20.0, 5.0, 5.0, False),  # a speck
+    ],
+)
+def test_marker_quality_tells_discs_from_boxes_strips_and_merges(
+    area: float, w: float, h: float, good: bool
+) -> None:
+    q = marker_quality(
+        area_px=area, box_w_px=w, box_h_px=h, expected_area_px=150.0, limits=ShapeLimits()
+    )
+    assert (q >= 0.5) is good and 0.0 <= q <= 1.0
+
+
+def test_a_box_of_the_markers_hue_is_not_a_marker_even_when_larger() -> None:
+    img = canvas()
+    img[40:80, 200:260] = OTHER_GREEN  # larger than the marker: the largest blob before
+    img[150:168, 40:58] = OTHER_GREEN  # marker-sized but square
+    disc(img, 120.3, 150.6)
+    blobs = detect(img, Detector(DetectorConfig()))["elbow"]
+    assert [(round(b.u_px), round(b.v_px)) for b in blobs] == [(120, 151)]
+    assert blobs[0].quality == pytest.approx(1.0)
+
+
+def test_a_marker_touching_a_box_is_dropped_rather_than_merged() -> None:
+    img = canvas()
+    img[100:160, 100:160] = OTHER_GREEN
+    disc(img, 165.0, 130.0)
+    assert detect(img, Detector(DetectorConfig()))["elbow"] == []
+
+
+def test_objects_keep_the_largest_region() -> None:
+    img = canvas()
+    img[20:120, 20:40] = (200, 30, 210)  # a magenta handle, 20 x 100: an object, not a marker
+    blobs = detect(img, Detector(DetectorConfig()))["fridge_handle"]
+    assert len(blobs) == 1 and blobs[0].area_px == pytest.approx(2000, rel=0.05)
+
+
+def test_calibration_learns_the_marker_size_and_narrows_ranges_against_the_background(
+    tmp_path,
+) -> None:
+    frames, truth = render(condition_config("clutter", seed=0, num_frames=1))
+    where = {n: truth.markers_px[n][0].tolist() for n in truth.markers_px}
+    result = calibrate(frames[0], where, DetectorConfig())
+    assert result.ok, [m for m in result.markers if not m.ok]
+    # A 7 px disc with its anti-aliased rim.
+    assert result.marker_area_px == pytest.approx(np.pi * 7.5**2, rel=0.15)
+    assert {b.name for b in result.background} == set(where)
+    assert all(b.after_px <= b.before_px for b in result.background)
+    assert sum(b.after_px for b in result.background) < sum(b.before_px for b in result.background)
+    path = tmp_path / "ranges.json"
+    import json
+
+    path.write_text(json.dumps(result.to_json()))
+    assert load_marker_area(path) == pytest.approx(result.marker_area_px, abs=0.1)
+    report = result.to_json()["report"]["wrist"]["background_px"]
+    assert report["after"] <= report["before"]
