@@ -118,9 +118,12 @@ def test_target_path_matches_the_truth_mapped_by_eq4(default_video, k: float | N
 def test_mirror_effect_on_a_rendered_demonstration(tmp_path: Path, letters: Path) -> None:
     ys = {}
     for side in ("left", "right"):
-        for mirror in (True, False):
+        render_cfg = RenderConfig(num_frames=24, arm_side=side)
+        frames, _ = render(render_cfg)
+        path = write_video(tmp_path / f"{side}.mp4", frames, fps=render_cfg.fps)
+        for mirror in (True, False):  # the same video, read with and without the mirror
             cfg = VisionConfig(correspondence=CorrespondenceConfig(mirror=mirror))
-            results, _ = run_video(tmp_path, RenderConfig(num_frames=24, arm_side=side), cfg)
+            results = list(track(path, cfg))
             targets = [r.target for r in results if r.target is not None]
             assert len(targets) >= 20
             assert results[-1].demonstrator.arm_side == side
