@@ -1,7 +1,7 @@
 """The simulated robot camera against the simulator's truth, through vision's object percept.
 
 For a sweep of robot poses around each object, the simulator's camera renders its world
-(``services.robot.sim_camera``), the frame travels as ``robot/camera`` carries it (JPEG inside a
+(``services.robot.sim.camera``), the frame travels as ``robot/camera`` carries it (JPEG inside a
 ``CameraFrame``, JSON-encoded and decoded again), and vision's pipeline finds the objects
 (``services.vision``). Each percept is compared with ``World.camera_view``: bearing, distance
 along the ray (the truth's horizontal distance and elevation, combined) and the position in the
@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from services.robot.camera import encode_jpeg
+from services.robot.camera_frames import encode_jpeg
 from services.robot.config import CameraConfig, WorldConfig
-from services.robot.sim_camera import DEFAULT_SIZE_PX, focal_px, render_camera
-from services.robot.sim_world import Pose2, World, world_to_robot
+from services.robot.sim.camera import DEFAULT_SIZE_PX, focal_px, render_camera
+from services.robot.sim.world import Pose2, World, world_to_robot
 from services.vision.config import VisionConfig
 from services.vision.pipeline import new_state, process_frame
 from services.vision.robot_camera import decode_frame, with_camera

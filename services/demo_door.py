@@ -20,7 +20,7 @@ from typing import Any, Protocol
 import zenoh
 
 from services.door_check import CheckError, Watch, learn_watched, serving
-from services.robot.truth import SimTruth
+from services.robot.sim.truth import SimTruth
 from services.vision.config import VisionServiceConfig
 from services.vision.door_scene import DoorConfig, script
 from services.vision.node import run as run_vision

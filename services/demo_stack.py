@@ -18,7 +18,7 @@ from pathlib import Path
 from services.registry import available_services
 from services.robot.config import RobotServiceConfig
 from services.robot.node import run as run_robot
-from services.robot.truth import SimTruth
+from services.robot.sim.truth import SimTruth
 from services.supervisor import UpConfig, free_endpoint, run_up
 from shared import rerun_log
 from shared.session import ZenohConfig, client_config

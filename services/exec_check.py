@@ -28,10 +28,10 @@ from services.door_check import CheckError, serving
 from services.planner.config import PlannerConfig
 from services.planner.node import run as run_planner
 from services.robot.config import PioneerConfig, RobotServiceConfig, SimConfig
-from services.robot.faults import FaultConfig
 from services.robot.node import run as run_robot
-from services.robot.truth import SimTruth
-from services.robot.world_config import WorldConfig, turned_about_start
+from services.robot.sim.fault_config import FaultConfig
+from services.robot.sim.truth import SimTruth
+from services.robot.sim.world_config import WorldConfig, turned_about_start
 from services.schema.config import SchemaConfig
 from services.schema.node import run as run_schema
 from services.supervisor import free_endpoint

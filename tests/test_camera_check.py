@@ -12,8 +12,8 @@ import pytest
 
 from services.camera_check import check_pose, fully_in_view, pose_seeing, run_sweep, summary
 from services.robot.config import WorldConfig
-from services.robot.sim_camera import DEFAULT_SIZE_PX, focal_px
-from services.robot.sim_world import World
+from services.robot.sim.camera import DEFAULT_SIZE_PX, focal_px
+from services.robot.sim.world import World
 
 CFG = WorldConfig()
 RADIUS_M = {"fridge_handle": CFG.handle_radius_m, "cylinder": CFG.cylinder_radius_m}

@@ -16,7 +16,7 @@ import pytest
 
 from services.robot.config import PioneerConfig, RobotServiceConfig, SimConfig, WorldConfig
 from services.robot.node import run as run_robot
-from services.robot.sim_world import World
+from services.robot.sim.world import World
 from services.vision.config import VisionServiceConfig
 from services.vision.node import run as run_vision
 from shared import keys

@@ -18,12 +18,12 @@ import statistics
 import time
 from typing import Any
 
-from services.robot.arcos import Cmd, command, frame
 from services.robot.config import PioneerConfig, SimConfig
-from services.robot.pioneer import PioneerRobot
-from services.robot.robot import ArmCommand, BaseCommand, RobotObservation, StopCommand
-from services.robot.sim_server import SimulatorServer
-from services.robot.simulator import start_simulator
+from services.robot.driver.pioneer import PioneerRobot
+from services.robot.interface import ArmCommand, BaseCommand, RobotObservation, StopCommand
+from services.robot.protocol.arcos import Cmd, command, frame
+from services.robot.sim.launch import start_simulator
+from services.robot.sim.server import SimulatorServer
 
 BAUD = 9600
 LINK_BYTES_PER_SEC = BAUD / 10

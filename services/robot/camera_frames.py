@@ -1,6 +1,6 @@
 """The robot's camera as ``robot/camera`` frames: the simulator's rendering, JPEG-encoded.
 
-A robot simulated in this process has a camera: ``sim_camera.render_camera`` draws what it sees
+A robot simulated in this process has a camera: ``sim.camera.render_camera`` draws what it sees
 of the simulator's world from the base's true pose, and OpenCV encodes it as JPEG. Both need
 numpy and OpenCV, which the robot laptop does not install (``pip install '.[robot]'``): they are
 imported only here, only when a camera is asked for, and `camera_unavailable` says why a camera
@@ -14,7 +14,7 @@ import time
 from typing import Any
 
 from services.robot.config import CameraConfig
-from services.robot.robot import Robot
+from services.robot.interface import Robot
 from shared.messages import CameraFrame
 
 
@@ -55,7 +55,7 @@ def simulated_frame(robot: Robot, cfg: CameraConfig, *, seq: int) -> CameraFrame
 
     ``t`` is the time the world was read (the capture time); rendering comes after it.
     """
-    from services.robot.sim_camera import render_camera  # needs numpy
+    from services.robot.sim.camera import render_camera  # needs numpy
 
     view = robot.camera_world()
     t = time.time()

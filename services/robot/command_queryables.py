@@ -14,9 +14,9 @@ import time
 from collections.abc import Callable
 from typing import TypeVar
 
-from services.robot import robot as actions
-from services.robot.robot import DeviceNotConnectedError, Robot
-from services.robot.sender import DeviceUnavailableError, NotSentError
+from services.robot import interface as actions
+from services.robot.driver.sender import DeviceUnavailableError, NotSentError
+from services.robot.interface import DeviceNotConnectedError, Robot
 from shared.codec import BAD_REQUEST, UNREACHABLE, RequestError
 from shared.messages import (
     ArmCommand,

@@ -64,8 +64,8 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
 
 
 def _odometry_check(args: argparse.Namespace) -> int:
-    from services.robot.models import MODELS
     from services.robot.odometry_check import report
+    from services.robot.protocol.models import MODELS
 
     names = args.models.split(",") if args.models else list(MODELS)
     models = [n.strip() for n in names if n.strip()]
@@ -93,7 +93,7 @@ def sim_config(args: argparse.Namespace) -> SimConfig:
 
 
 def _sim(args: argparse.Namespace) -> int:
-    from services.robot.simulator import serve_simulator
+    from services.robot.sim.launch import serve_simulator
     from shared.config import ConfigError
 
     try:

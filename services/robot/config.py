@@ -11,10 +11,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-from services.robot.armpac import JointInfo
-from services.robot.faults import FaultConfig
-from services.robot.models import MODELS, ParamOverrides, RobotParams, require_model
-from services.robot.world_config import CameraConfig, WorldConfig
+from services.robot.protocol.armpac import JointInfo
+from services.robot.protocol.models import MODELS, ParamOverrides, RobotParams, require_model
+from services.robot.sim.fault_config import FaultConfig
+from services.robot.sim.world_config import CameraConfig, WorldConfig
 from shared.config import require_positive
 
 # WorldConfig, CameraConfig, FaultConfig, RobotParams and ParamOverrides live in their own

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from services.robot.config import PioneerConfig
-from services.robot.pioneer import PioneerRobot
-from services.robot.robot import Robot
-from services.robot.sim_robot import SimRobot
-from services.robot.simulator import start_simulator
+from services.robot.driver.pioneer import PioneerRobot
+from services.robot.interface import Robot
+from services.robot.sim.in_process import SimRobot
+from services.robot.sim.launch import start_simulator
 
 # `robot_type` -> implementation (the simulator is a registered implementation, not a mock).
 ROBOT_TYPES: dict[str, type[Robot]] = {"pioneer": PioneerRobot, "sim": SimRobot}

@@ -15,7 +15,7 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any, Literal, TypeVar
 
 if TYPE_CHECKING:
-    from services.robot.sim_world import Pose2, World
+    from services.robot.sim.world import Pose2, World
 
 F = TypeVar("F", bound=Callable[..., Any])
 

@@ -3,7 +3,7 @@
 The robot is opened in the background with back-off, so the service is up (and says
 ``connected: false``) while a serial device is absent; the driver itself reconnects after drops.
 ``robot/camera`` carries the simulator's rendering of the camera's view when the robot is
-simulated in this process and OpenCV is installed (``services.robot.camera``).
+simulated in this process and OpenCV is installed (``services.robot.camera_frames``).
 """
 
 from __future__ import annotations
@@ -16,12 +16,12 @@ from collections.abc import Callable
 import msgspec
 import zenoh
 
-from services.robot.camera import camera_unavailable, simulated_frame
+from services.robot.camera_frames import camera_unavailable, simulated_frame
+from services.robot.command_queryables import RobotHandlers
 from services.robot.config import RobotServiceConfig
 from services.robot.factory import open_robot
-from services.robot.handlers import RobotHandlers
-from services.robot.robot import Robot, RobotObservation
-from services.robot.truth import SimTruth
+from services.robot.interface import Robot, RobotObservation
+from services.robot.sim.truth import SimTruth
 from shared import keys
 from shared.messages import (
     ArmCommand,

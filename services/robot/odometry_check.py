@@ -18,13 +18,13 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 
-from services.robot.arcos import Cmd
 from services.robot.config import PioneerConfig, SimConfig
-from services.robot.models import MODELS
-from services.robot.pioneer import PioneerRobot
-from services.robot.robot import BaseCommand, Robot, RobotObservation, StopCommand
-from services.robot.sim_core import SimPioneer
-from services.robot.simulator import start_simulator
+from services.robot.driver.pioneer import PioneerRobot
+from services.robot.interface import BaseCommand, Robot, RobotObservation, StopCommand
+from services.robot.protocol.arcos import Cmd
+from services.robot.protocol.models import MODELS
+from services.robot.sim.controller import SimPioneer
+from services.robot.sim.launch import start_simulator
 
 # Polling period of the observation waits, seconds.
 POLL_SECS = 0.01

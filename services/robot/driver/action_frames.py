@@ -10,11 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from services.robot.arcos import Cmd, command, pack_two_byte
-from services.robot.armpac import JointInfo
 from services.robot.config import PioneerConfig
-from services.robot.models import RobotParams
-from services.robot.robot import (
+from services.robot.interface import (
     Action,
     ArmCommand,
     BaseCommand,
@@ -24,7 +21,10 @@ from services.robot.robot import (
     StopCommand,
     WheelsCommand,
 )
-from services.robot.units import (
+from services.robot.protocol.arcos import Cmd, command, pack_two_byte
+from services.robot.protocol.armpac import JointInfo
+from services.robot.protocol.models import RobotParams
+from services.robot.protocol.units import (
     JointCalibration,
     gripper_open_fraction,
     gripper_ticks,

@@ -1,6 +1,6 @@
 """`ArcosRobot`: the robot interface over any ARCOS `Link` (serial port or in-process simulator).
 
-Connect = SYNC handshake, then `session.connect_sequence` (OPEN, motors, limits, sonar, arm).
+Connect = SYNC handshake, then `connect.connect_sequence` (OPEN, motors, limits, sonar, arm).
 A supervisor thread keeps the session: PULSE inside the robot's watchdog, the base command
 watchdog and deferred arm moves (`sender.CommandSender.tick`), link loss detection (no packet
 for `link_timeout_secs`, a 0xFF reset notice, a port error) and reconnect with back-off; while
@@ -16,21 +16,22 @@ import threading
 import time
 from abc import abstractmethod
 
-from services.robot.arcos import Cmd, command
 from services.robot.config import PioneerConfig
-from services.robot.handshake import sync_handshake
-from services.robot.link import Link
-from services.robot.packets import ResetNotice, SyncReply, decode_packet
-from services.robot.robot import (
+from services.robot.driver.connect import HandshakeChannel, connect_sequence
+from services.robot.driver.handshake import sync_handshake
+from services.robot.driver.link import Link
+from services.robot.driver.sender import CommandSender, Hold, NotSentError
+from services.robot.driver.state import StateTracker
+from services.robot.driver.timers import Backoff, LogThrottle
+from services.robot.interface import (
     Action,
     DeviceNotConnectedError,
     Robot,
     RobotObservation,
     requires_connection,
 )
-from services.robot.sender import CommandSender, Hold, NotSentError
-from services.robot.session import Backoff, HandshakeChannel, LogThrottle, connect_sequence
-from services.robot.state import StateTracker
+from services.robot.protocol.arcos import Cmd, command
+from services.robot.protocol.packets import ResetNotice, SyncReply, decode_packet
 
 log = logging.getLogger(__name__)
 
@@ -152,7 +153,7 @@ class ArcosRobot(Robot):
 
     @requires_connection
     def send_action(self, action: Action) -> Action:
-        """Clamp, send, and return what was sent (see `services.robot.commanding`).
+        """Clamp, send, and return what was sent (see `services.robot.driver.action_frames`).
 
         An arm move held while the servos settle is answered once it reached the link.
 

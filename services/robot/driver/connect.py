@@ -1,21 +1,20 @@
-"""Pieces of the driver's session.
+"""Bringing a session up after SYNC: the handshake's packet channel and the connect sequence.
 
-The connect sequence after SYNC, the base command watchdog, the reconnect back-off and the
-handshake's packet channel.
+OPEN, motors, limits, sonar, then CONFIG and the arm (ARMINFO, servo power) with the waits the
+robot needs; the clocks that keep a session (watchdog, back-off) are in `timers`.
 """
 
 from __future__ import annotations
 
-import logging
 import math
 import queue
 import threading
 import time
 
-from services.robot.arcos import Cmd, command, pack_two_byte
 from services.robot.config import PioneerConfig
-from services.robot.link import Link
-from services.robot.state import StateTracker
+from services.robot.driver.link import Link
+from services.robot.driver.state import StateTracker
+from services.robot.protocol.arcos import Cmd, command, pack_two_byte
 
 # Wait for ARMINFO or CONFIGpac before asking again, seconds: the robot answers on its next
 # cycle. ARIA waits 300 ms for ARMINFO; a robot that never answers CONFIG costs two waits, as
@@ -26,89 +25,6 @@ CONFIG_WAIT_SECS = 0.5
 SETTLE_MARGIN_SECS = 0.1
 # Slice of a blocking wait, so that disconnect() can abort a connect quickly.
 WAIT_SLICE_SECS = 0.05
-
-
-class BaseWatchdog:
-    """Stops a moving base when commands stop coming (the commander died or lost the link)."""
-
-    def __init__(self, timeout_secs: float) -> None:
-        """Disarmed until a motion command arrives."""
-        self.timeout_secs = timeout_secs
-        self._armed = False
-        self._last = 0.0
-
-    def command(self, moving: bool, now_secs: float) -> None:
-        """A base command: arms the watchdog when it asks for motion."""
-        self._armed = moving
-        self._last = now_secs
-
-    def heartbeat(self, now_secs: float) -> None:
-        """The commander is alive; motion may continue."""
-        self._last = now_secs
-
-    def disarm(self) -> None:
-        """The base was told to stop."""
-        self._armed = False
-
-    def expired(self, now_secs: float) -> bool:
-        """True when the base should be stopped now."""
-        return self._armed and now_secs - self._last > self.timeout_secs
-
-
-class Backoff:
-    """Exponential back-off between reconnect attempts."""
-
-    def __init__(self, initial_secs: float, maximum_secs: float) -> None:
-        """First retry after `initial_secs`, doubling up to `maximum_secs`."""
-        self._initial = initial_secs
-        self._max = maximum_secs
-        self._delay = initial_secs
-        self.attempts = 0
-        self.next_at = 0.0
-
-    def failed(self, now_secs: float, *, attempt: bool = True) -> float:
-        """An attempt failed (attempt False: the link just dropped): schedule the next one.
-
-        Returns the wait until then, seconds; `attempts` counts the failed attempts.
-        """
-        wait = self._delay
-        self.attempts += int(attempt)
-        self.next_at = now_secs + wait
-        self._delay = min(self._delay * 2, self._max)
-        return wait
-
-    def reset(self) -> None:
-        """Connected again."""
-        self._delay = self._initial
-        self.attempts = 0
-        self.next_at = 0.0
-
-
-class LogThrottle:
-    """Warnings of one kind at most once per interval, counting those held back in between."""
-
-    def __init__(self, logger: logging.Logger, interval_secs: float) -> None:
-        """The first warning always goes out."""
-        self._log = logger
-        self.interval_secs = interval_secs
-        self._last = -math.inf
-        self._held = 0
-
-    def warning(self, now_secs: float, message: str) -> bool:
-        """Log `message` unless the last one is too recent; True when it went out."""
-        if now_secs - self._last < self.interval_secs:
-            self._held += 1
-            return False
-        if self._held:
-            message += f" ({self._held} more like it since the last message)"
-        self._log.warning("%s", message)
-        self._held, self._last = 0, now_secs
-        return True
-
-    def reset(self) -> None:
-        """Start over: the next warning goes out."""
-        self._last = -math.inf
-        self._held = 0
 
 
 class HandshakeChannel:

@@ -13,8 +13,8 @@ import time
 from dataclasses import dataclass
 from typing import Protocol
 
-from services.robot.arcos import Cmd, PacketType, command
-from services.robot.packets import SyncReply, decode_sync
+from services.robot.protocol.arcos import Cmd, PacketType, command
+from services.robot.protocol.packets import SyncReply, decode_sync
 
 # Time to discard late packets after a CLOSE or an out-of-step reply, seconds.
 DRAIN_SECS = 0.25

@@ -16,8 +16,8 @@ from collections.abc import Callable, Hashable
 import serial
 import serial.threaded
 
-from services.robot.receiver import PacketReceiver
-from services.robot.txsched import TxScheduler
+from services.robot.driver.txsched import TxScheduler
+from services.robot.protocol.receiver import PacketReceiver
 
 PacketHandler = Callable[[bytes], None]
 LossHandler = Callable[[str], None]

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from services.robot.config import PioneerConfig
-from services.robot.driver import ArcosRobot
-from services.robot.link import Link, SerialLink
-from services.robot.sim_world import Pose2, World
+from services.robot.driver.arcos_robot import ArcosRobot
+from services.robot.driver.link import Link, SerialLink
+
+if TYPE_CHECKING:
+    # Types only: the driver does not import the simulator.
+    from services.robot.sim.world import Pose2, World
 
 
 class Closeable(Protocol):

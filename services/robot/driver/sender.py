@@ -12,11 +12,13 @@ import logging
 import threading
 import time
 
-from services.robot import commanding as cmds
-from services.robot.arcos import Cmd, command
 from services.robot.config import PioneerConfig
-from services.robot.link import Link
-from services.robot.robot import (
+from services.robot.driver import action_frames as cmds
+from services.robot.driver.connect import SETTLE_MARGIN_SECS
+from services.robot.driver.link import Link
+from services.robot.driver.state import StateTracker
+from services.robot.driver.timers import BaseWatchdog
+from services.robot.interface import (
     Action,
     ArmCommand,
     ArmModeCommand,
@@ -27,9 +29,8 @@ from services.robot.robot import (
     StopCommand,
     WheelsCommand,
 )
-from services.robot.session import SETTLE_MARGIN_SECS, BaseWatchdog
-from services.robot.state import StateTracker
-from services.robot.units import JointCalibration
+from services.robot.protocol.arcos import Cmd, command
+from services.robot.protocol.units import JointCalibration
 
 log = logging.getLogger(__name__)
 

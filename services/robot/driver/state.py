@@ -13,13 +13,13 @@ import math
 import threading
 import time
 
-from services.robot.armpac import ArmInfo, ArmPacket, JointInfo
 from services.robot.config import PioneerConfig
-from services.robot.configpac import ConfigPacket
-from services.robot.models import MODELS, ModelChoice, RobotParams, choose_model
-from services.robot.packets import GripperPacket, Packet, Sip, SyncReply
-from services.robot.robot import GripperState, RobotObservation
-from services.robot.units import (
+from services.robot.interface import GripperState, RobotObservation
+from services.robot.protocol.armpac import ArmInfo, ArmPacket, JointInfo
+from services.robot.protocol.configpac import ConfigPacket
+from services.robot.protocol.models import MODELS, ModelChoice, RobotParams, choose_model
+from services.robot.protocol.packets import GripperPacket, Packet, Sip, SyncReply
+from services.robot.protocol.units import (
     JointCalibration,
     Odometry,
     arm_calibration,

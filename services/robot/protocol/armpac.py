@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from services.robot.arcos import PacketType
+from services.robot.protocol.arcos import PacketType
 
 
 @dataclass(frozen=True)

@@ -13,9 +13,9 @@ import struct
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from services.robot.arcos import SIP_TYPES, PacketType
-from services.robot.armpac import ArmInfo, ArmPacket, decode_arm, decode_arm_info
-from services.robot.configpac import ConfigPacket, decode_config
+from services.robot.protocol.arcos import SIP_TYPES, PacketType
+from services.robot.protocol.armpac import ArmInfo, ArmPacket, decode_arm, decode_arm_info
+from services.robot.protocol.configpac import ConfigPacket, decode_config
 
 _SIP_HEAD = struct.Struct("<HHhhhBHhHBB")
 _SONAR = struct.Struct("<BH")

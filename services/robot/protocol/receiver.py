@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from services.robot.arcos import HEADER, MAX_COUNT, MIN_COUNT, checksum
+from services.robot.protocol.arcos import HEADER, MAX_COUNT, MIN_COUNT, checksum
 
 # ARIA drops a packet when a gap longer than this occurs inside it (docs/arcos.md §1.4).
 DEFAULT_GAP_SECS = 0.1

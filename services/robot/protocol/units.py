@@ -12,9 +12,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from services.robot.armpac import ArmInfo, JointInfo
-from services.robot.config import RobotParams
-from services.robot.packets import Sip
+from services.robot.protocol.armpac import ArmInfo, JointInfo
+from services.robot.protocol.models import RobotParams
+from services.robot.protocol.packets import Sip
 
 
 @dataclass(frozen=True)

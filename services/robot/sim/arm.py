@@ -10,8 +10,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from services.robot.arcos import Cmd, split_two_byte
-from services.robot.armpac import ArmInfo, ArmPacket, JointInfo
+from services.robot.protocol.arcos import Cmd, split_two_byte
+from services.robot.protocol.armpac import ArmInfo, ArmPacket, JointInfo
 
 # Homing "all" runs at least this slow (ms per tick): the firmware homes at a safe speed.
 SAFE_HOME_SPEED_MS = 30

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from services.robot.sim_world import Pose2, World, robot_to_world
+from services.robot.sim.world import Pose2, World, robot_to_world
 
 # BGR. Saturated magenta (hue 150) and cyan (hue 90) sit inside vision's default ranges; the
 # rest is grey (saturation 0), so that only the two objects match a colour.

@@ -14,14 +14,14 @@ import math
 import random
 from collections import deque
 
-from services.robot.arcos import Cmd, DecodedCommand, decode_command
 from services.robot.config import RobotParams, SimConfig
-from services.robot.configpac import ConfigPacket
-from services.robot.packets import GripperPacket, ResetNotice, Sip, SonarReading, SyncReply
-from services.robot.sim_arm import ArmSim, ArmTiming, PaddleGripperSim
-from services.robot.sim_base import BaseSim, top_speeds
-from services.robot.sim_world import World, gripper_tip_world_m
-from services.robot.units import JointCalibration, gripper_open_fraction
+from services.robot.protocol.arcos import Cmd, DecodedCommand, decode_command
+from services.robot.protocol.configpac import ConfigPacket
+from services.robot.protocol.packets import GripperPacket, ResetNotice, Sip, SonarReading, SyncReply
+from services.robot.protocol.units import JointCalibration, gripper_open_fraction
+from services.robot.sim.arm import ArmSim, ArmTiming, PaddleGripperSim
+from services.robot.sim.mobile_base import BaseSim, top_speeds
+from services.robot.sim.world import World, gripper_tip_world_m
 
 _BASE_MOTION = frozenset({
     Cmd.VEL, Cmd.RVEL, Cmd.ROTATE, Cmd.VEL2, Cmd.HEAD, Cmd.DHEAD, Cmd.DCHEAD, Cmd.MOVE,

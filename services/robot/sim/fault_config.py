@@ -3,7 +3,7 @@
 All off by default. Each is deterministic given the simulator's seed: the only random draws (the
 fridge's displacement) come from the simulator's own RNG at start-up, and every trigger is a
 state of the simulation (a grasp, the base's distance, the camera's view, simulation time), never
-wall-clock time. ``sim_faults.WorldFaults`` carries them out; see the robot README, "Faults".
+wall-clock time. ``faults.WorldFaults`` carries them out; see the robot README, "Faults".
 Set them as ``robot.sim.world.faults.<field>``, e.g.
 ``imitate serve robot --cfg robot.sim.world.faults.door_locked:true``.
 """

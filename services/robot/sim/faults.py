@@ -1,4 +1,4 @@
-"""Carrying out the world faults of ``faults.FaultConfig``: what each has done so far.
+"""Carrying out the world faults of ``fault_config.FaultConfig``: what each has done so far.
 
 ``World`` asks `WorldFaults` at each step whether a grasp holds, whether the fridge moves now,
 whether an object is hidden and whether the door may turn. Each fault logs ``fault: ...`` at
@@ -14,8 +14,8 @@ import math
 import random
 from dataclasses import replace
 
-from services.robot.faults import FaultConfig
-from services.robot.world_config import WorldConfig
+from services.robot.sim.fault_config import FaultConfig
+from services.robot.sim.world_config import WorldConfig
 
 log = logging.getLogger(__name__)
 

@@ -12,12 +12,12 @@ import threading
 import time
 from collections.abc import Hashable
 
-from services.robot.arcos import unframe
 from services.robot.config import PioneerConfig, SimConfig
-from services.robot.driver import ArcosRobot
-from services.robot.link import Link, LossHandler, PacketHandler
-from services.robot.sim_core import SimPioneer
-from services.robot.sim_world import Pose2, World
+from services.robot.driver.arcos_robot import ArcosRobot
+from services.robot.driver.link import Link, LossHandler, PacketHandler
+from services.robot.protocol.arcos import unframe
+from services.robot.sim.controller import SimPioneer
+from services.robot.sim.world import Pose2, World
 
 
 class _Cable:

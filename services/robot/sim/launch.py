@@ -12,7 +12,7 @@ from collections.abc import Callable
 from typing import Literal
 
 from services.robot.config import SimConfig
-from services.robot.sim_server import DEFAULT_PORT, SimulatorServer
+from services.robot.sim.server import DEFAULT_PORT, SimulatorServer
 
 log = logging.getLogger(__name__)
 

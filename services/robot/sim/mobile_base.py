@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from services.robot.arcos import Cmd, signed_byte, split_two_byte
 from services.robot.config import RobotParams, SimConfig
-from services.robot.units import wheel_base_mm, wrap_angle_rad
+from services.robot.protocol.arcos import Cmd, signed_byte, split_two_byte
+from services.robot.protocol.units import wheel_base_mm, wrap_angle_rad
 
 # Within this heading error (rad) or distance (mm) a HEAD or MOVE counts as done.
 HEADING_DONE_RAD = math.radians(0.5)

@@ -21,12 +21,12 @@ from collections import deque
 from collections.abc import Callable
 from typing import Literal
 
-from services.robot.arcos import frame
 from services.robot.config import SimConfig
-from services.robot.receiver import PacketReceiver
-from services.robot.sim_core import SimPioneer
-from services.robot.sim_link import ByteLine, FaultInjector
-from services.robot.sim_world import World
+from services.robot.protocol.arcos import frame
+from services.robot.protocol.receiver import PacketReceiver
+from services.robot.sim.controller import SimPioneer
+from services.robot.sim.line import ByteLine, FaultInjector
+from services.robot.sim.world import World
 
 DEFAULT_PORT = 8101
 # Longest the loop sleeps, seconds; bounds the reaction time to stop and fault requests.

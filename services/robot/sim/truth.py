@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import threading
 
-from services.robot.robot import Robot
-from services.robot.sim_world import Pose2, World
+from services.robot.interface import Robot
+from services.robot.sim.world import Pose2, World
 
 
 class SimTruth:

@@ -6,8 +6,8 @@ moves (a cylinder follows the gripper; a door handle swings the door about its h
 out when pulled off the door's arc). It also traces the sonar beams. Pure Python, explicit
 inputs; frame: world (x forward of the robot's start pose, y left, z up), metres and radians.
 Simplifications: no occlusion between objects, sonar beams are single rays. Deliberate faults
-(``faults.FaultConfig``: a first grasp that slips, a fridge that moves, a hidden object, a locked
-door) are carried out by ``sim_faults.WorldFaults``.
+(``fault_config.FaultConfig``: a first grasp that slips, a fridge that moves, a hidden object, a
+locked door) are carried out by ``faults.WorldFaults``.
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ import math
 import random
 from dataclasses import dataclass, replace
 
-from services.robot.sim_faults import WorldFaults, moved_fridge
-from services.robot.units import wrap_angle_rad
-from services.robot.world_config import WorldConfig
+from services.robot.protocol.units import wrap_angle_rad
+from services.robot.sim.faults import WorldFaults, moved_fridge
+from services.robot.sim.world_config import WorldConfig
 
 # Pioneer Arm link lengths (docs/arcos.md §6.1) and the arm base mount in the robot frame.
 A1_M, A2_M, D4_M, D6_M = 0.06875, 0.16, 0.13775, 0.11321

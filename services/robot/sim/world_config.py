@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-from services.robot.faults import FaultConfig
+from services.robot.sim.fault_config import FaultConfig
 from shared.config import require_positive
 
 

@@ -18,10 +18,9 @@ from dataclasses import dataclass, replace
 
 import pytest
 
-from services.robot.arcos import Cmd
 from services.robot.config import SimConfig
-from services.robot.odometry_check import TOLERANCE_M, DriveResult, drive_straight
-from services.robot.robot import (
+from services.robot.driver.sender import DeviceUnavailableError
+from services.robot.interface import (
     ArmCommand,
     BaseCommand,
     DeviceNotConnectedError,
@@ -30,8 +29,9 @@ from services.robot.robot import (
     RobotObservation,
     StopCommand,
 )
-from services.robot.sender import DeviceUnavailableError
-from services.robot.sim_core import SimPioneer
+from services.robot.odometry_check import TOLERANCE_M, DriveResult, drive_straight
+from services.robot.protocol.arcos import Cmd
+from services.robot.sim.controller import SimPioneer
 
 GRIPPER_STATES = {"open", "closed", "moving", "unknown"}
 # Arm commands the driver sends only to a robot whose ARMINFO described an arm.
@@ -222,7 +222,7 @@ def _failed_attempts(robot: Robot) -> int:
 
 def check_failed_reconnects_are_logged(h: Harness) -> None:
     r = h.robot
-    logger, seen = logging.getLogger("services.robot.driver"), _Messages()
+    logger, seen = logging.getLogger("services.robot.driver.arcos_robot"), _Messages()
     level = logger.level
     logger.addHandler(seen)
     logger.setLevel(logging.INFO)

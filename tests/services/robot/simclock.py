@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from services.robot.arcos import Cmd, command, pack_two_byte, unframe
-from services.robot.armpac import ArmPacket
 from services.robot.config import SimConfig
-from services.robot.packets import Packet, Sip, decode_packet
-from services.robot.sim_core import SimPioneer
+from services.robot.protocol.arcos import Cmd, command, pack_two_byte, unframe
+from services.robot.protocol.armpac import ArmPacket
+from services.robot.protocol.packets import Packet, Sip, decode_packet
+from services.robot.sim.controller import SimPioneer
 
 
 class Script:

@@ -8,11 +8,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from services.robot import commanding as c
-from services.robot.arcos import Cmd, decode_command, signed_byte, split_two_byte, unframe
 from services.robot.config import INVENTED_ARM_JOINTS, PioneerConfig
-from services.robot.models import MODELS
-from services.robot.robot import (
+from services.robot.driver import action_frames as c
+from services.robot.interface import (
     ArmCommand,
     BaseCommand,
     GripperCommand,
@@ -21,7 +19,9 @@ from services.robot.robot import (
     StopCommand,
     WheelsCommand,
 )
-from services.robot.units import JointCalibration, wheel_base_mm
+from services.robot.protocol.arcos import Cmd, decode_command, signed_byte, split_two_byte, unframe
+from services.robot.protocol.models import MODELS
+from services.robot.protocol.units import JointCalibration, wheel_base_mm
 
 CFG = PioneerConfig()
 CALS = tuple(JointCalibration(INVENTED_ARM_JOINTS[i], CFG.joint_signs[i]) for i in range(5))

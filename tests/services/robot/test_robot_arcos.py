@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from services.robot.arcos import (
+from services.robot.protocol.arcos import (
     Cmd,
     DecodedCommand,
     checksum,

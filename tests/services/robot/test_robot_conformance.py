@@ -11,12 +11,12 @@ from typing import Literal
 import pytest
 
 from services.robot.config import PioneerConfig, SimConfig
-from services.robot.models import MODELS
-from services.robot.pioneer import PioneerRobot
-from services.robot.sim_core import SimPioneer
-from services.robot.sim_robot import SimRobot
-from services.robot.sim_server import SimulatorServer
-from services.robot.simulator import start_simulator
+from services.robot.driver.pioneer import PioneerRobot
+from services.robot.protocol.models import MODELS
+from services.robot.sim.controller import SimPioneer
+from services.robot.sim.in_process import SimRobot
+from services.robot.sim.launch import start_simulator
+from services.robot.sim.server import SimulatorServer
 from tests.services.robot.conformance import (
     CHECKS,
     Harness,

@@ -11,9 +11,9 @@ from dataclasses import replace
 
 import pytest
 
-from services.robot.arcos import Cmd, DecodedCommand, split_two_byte
-from services.robot.pioneer import PioneerRobot
-from services.robot.robot import (
+from services.robot.driver.pioneer import PioneerRobot
+from services.robot.driver.sender import NotSentError
+from services.robot.interface import (
     ArmCommand,
     ArmModeCommand,
     DeviceNotConnectedError,
@@ -23,9 +23,9 @@ from services.robot.robot import (
     StopCommand,
     WheelsCommand,
 )
-from services.robot.sender import NotSentError
-from services.robot.sim_robot import SimRobot
-from services.robot.simulator import start_simulator
+from services.robot.protocol.arcos import Cmd, DecodedCommand, split_two_byte
+from services.robot.sim.in_process import SimRobot
+from services.robot.sim.launch import start_simulator
 from tests.services.robot.conformance import wait_for
 from tests.services.robot.conftest import FAST_SIM, fast_config
 
@@ -117,7 +117,7 @@ def test_a_held_move_that_a_stop_cancels_is_not_answered_as_sent():
 
 
 def test_a_robot_naming_an_unknown_model_gets_the_fallback_and_a_warning(caplog):
-    caplog.set_level(logging.INFO, logger="services.robot.driver")
+    caplog.set_level(logging.INFO, logger="services.robot.driver.arcos_robot")
     server = start_simulator(replace(FAST_SIM, robot_subclass="p9zz"))
     robot = PioneerRobot(fast_config(), url=server.url)
     try:

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
+from services.robot.driver.pioneer import PioneerRobot
 from services.robot.factory import make_robot, open_robot
-from services.robot.pioneer import PioneerRobot
-from services.robot.robot import BaseCommand
-from services.robot.sim_robot import SimRobot
+from services.robot.interface import BaseCommand
+from services.robot.sim.in_process import SimRobot
 from tests.services.robot.conftest import fast_config
 
 

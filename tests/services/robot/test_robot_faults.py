@@ -9,13 +9,13 @@ from dataclasses import replace
 import pytest
 import serial
 
-from services.robot.arcos import Cmd, PacketType, command, split_two_byte
 from services.robot.config import INVENTED_ARM_JOINTS, PioneerConfig, SimConfig, SimFaults
-from services.robot.pioneer import PioneerRobot
-from services.robot.receiver import PacketReceiver
-from services.robot.robot import ArmCommand, BaseCommand, StopCommand
-from services.robot.sim_server import SimulatorServer
-from services.robot.simulator import start_simulator
+from services.robot.driver.pioneer import PioneerRobot
+from services.robot.interface import ArmCommand, BaseCommand, StopCommand
+from services.robot.protocol.arcos import Cmd, PacketType, command, split_two_byte
+from services.robot.protocol.receiver import PacketReceiver
+from services.robot.sim.launch import start_simulator
+from services.robot.sim.server import SimulatorServer
 from tests.services.robot.conformance import wait_for
 from tests.services.robot.conftest import FAST_SIM, fast_config
 

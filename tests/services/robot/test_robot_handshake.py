@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from services.robot.arcos import Cmd, command, unframe
 from services.robot.config import SimConfig
-from services.robot.handshake import HandshakeError, sync_handshake
-from services.robot.packets import SyncReply
-from services.robot.sim_core import SimPioneer
+from services.robot.driver.handshake import HandshakeError, sync_handshake
+from services.robot.protocol.arcos import Cmd, command, unframe
+from services.robot.protocol.packets import SyncReply
+from services.robot.sim.controller import SimPioneer
 
 FAST = {"step_timeout_secs": 0.01, "drain_secs": 0.0}
 

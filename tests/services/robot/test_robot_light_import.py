@@ -16,7 +16,7 @@ import importlib, pkgutil, sys
 BLOCKED = ("numpy", "cv2", "scipy", "rerun", "PIL", "pyarrow")
 # Loaded only with --rerun (rerun-sdk), and only for a simulated camera (numpy): the robot
 # laptop runs without either.
-OPTIONAL = {"services.robot.rerun_view", "services.robot.sim_camera"}
+OPTIONAL = {"services.robot.rerun_view", "services.robot.sim.camera"}
 
 class Block:
     def find_spec(self, name, path=None, target=None):

@@ -6,8 +6,8 @@ import threading
 
 import pytest
 
-from services.robot.arcos import Cmd, command, string_command, unframe
-from services.robot.link import SerialLink
+from services.robot.driver.link import SerialLink
+from services.robot.protocol.arcos import Cmd, command, string_command, unframe
 
 
 def test_frames_written_come_back_as_packet_bodies_in_order():

@@ -9,14 +9,14 @@ import math
 import pytest
 
 from services.robot import odometry_check
-from services.robot.arcos import Cmd
-from services.robot.armpac import ArmInfo, ArmPacket
 from services.robot.commands import add_commands, sim_config
 from services.robot.config import INVENTED_ARM_JOINTS, PioneerConfig, SimConfig
-from services.robot.configpac import ConfigPacket
-from services.robot.models import MODELS, ParamOverrides, RobotParams, choose_model
-from services.robot.packets import GripperPacket, Sip, SonarReading, SyncReply
-from services.robot.state import StateTracker
+from services.robot.driver.state import StateTracker
+from services.robot.protocol.arcos import Cmd
+from services.robot.protocol.armpac import ArmInfo, ArmPacket
+from services.robot.protocol.configpac import ConfigPacket
+from services.robot.protocol.models import MODELS, ParamOverrides, RobotParams, choose_model
+from services.robot.protocol.packets import GripperPacket, Sip, SonarReading, SyncReply
 from shared.config import ConfigError
 from tests.services.robot.simclock import Script
 

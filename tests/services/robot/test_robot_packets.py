@@ -8,9 +8,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from services.robot.armpac import ArmInfo, ArmPacket, JointInfo, decode_arm_info
-from services.robot.configpac import ConfigPacket, decode_config
-from services.robot.packets import (
+from services.robot.protocol.armpac import ArmInfo, ArmPacket, JointInfo, decode_arm_info
+from services.robot.protocol.configpac import ConfigPacket, decode_config
+from services.robot.protocol.packets import (
     GripperPacket,
     ResetNotice,
     Sip,

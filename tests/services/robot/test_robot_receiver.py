@@ -5,10 +5,10 @@ from __future__ import annotations
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from services.robot.arcos import Cmd, command, frame, string_command, unframe
-from services.robot.armpac import ArmPacket
-from services.robot.packets import Sip, SonarReading
-from services.robot.receiver import PacketReceiver
+from services.robot.protocol.arcos import Cmd, command, frame, string_command, unframe
+from services.robot.protocol.armpac import ArmPacket
+from services.robot.protocol.packets import Sip, SonarReading
+from services.robot.protocol.receiver import PacketReceiver
 
 SIP = Sip(0x32, 10, 20, 30, 0, 0, 125, 0, 30, 1, 0, (SonarReading(2, 900),), 0, 0, 0, 0, 0)
 STREAM_PACKETS = [

@@ -8,17 +8,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from services.robot.camera import camera_unavailable, encode_jpeg, simulated_frame
+from services.robot.camera_frames import camera_unavailable, encode_jpeg, simulated_frame
 from services.robot.config import CameraConfig, PioneerConfig, WorldConfig
-from services.robot.pioneer import PioneerRobot
-from services.robot.sim_camera import (
+from services.robot.driver.pioneer import PioneerRobot
+from services.robot.sim.camera import (
     CYLINDER_BGR,
     HANDLE_BGR,
     focal_px,
     render_camera,
 )
-from services.robot.sim_robot import SimRobot
-from services.robot.sim_world import World
+from services.robot.sim.in_process import SimRobot
+from services.robot.sim.world import World
 
 SIZE = (640, 480)
 CFG = WorldConfig()

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import math
 
-from services.robot.arcos import Cmd, frame, pack_two_byte
-from services.robot.armpac import ArmInfo
 from services.robot.config import INVENTED_ARM_JOINTS, SimConfig
-from services.robot.configpac import ConfigPacket
-from services.robot.packets import GripperPacket, ResetNotice, Sip, SyncReply
+from services.robot.protocol.arcos import Cmd, frame, pack_two_byte
+from services.robot.protocol.armpac import ArmInfo
+from services.robot.protocol.configpac import ConfigPacket
+from services.robot.protocol.packets import GripperPacket, ResetNotice, Sip, SyncReply
 from tests.services.robot.simclock import Script
 
 

@@ -12,11 +12,11 @@ from dataclasses import replace
 
 import pytest
 
-from services.robot.arcos import Cmd
 from services.robot.config import INVENTED_ARM_JOINTS, RobotServiceConfig, SimConfig, WorldConfig
-from services.robot.faults import FaultConfig
-from services.robot.sim_camera import HANDLE_BGR, render_camera
-from services.robot.sim_world import World
+from services.robot.protocol.arcos import Cmd
+from services.robot.sim.camera import HANDLE_BGR, render_camera
+from services.robot.sim.fault_config import FaultConfig
+from services.robot.sim.world import World
 from shared.config import ConfigError, load_config
 from tests.services.robot.simclock import Script
 
@@ -84,7 +84,7 @@ def test_a_fault_that_never_fires_changes_no_byte_of_the_simulator():
 
 
 def test_the_first_grasp_of_each_object_does_not_hold_and_later_ones_do(caplog):
-    caplog.set_level(logging.INFO, logger="services.robot.sim_faults")
+    caplog.set_level(logging.INFO, logger="services.robot.sim.faults")
     world = world_with(first_grab_slips=True)
     handle = world.handle_xyz_m()
     grasp(world, handle)
@@ -124,7 +124,7 @@ def test_the_simulated_gripper_closes_on_the_first_grasp_but_holds_nothing():
 
 
 def test_the_fridge_moves_once_when_the_base_first_comes_near(caplog):
-    caplog.set_level(logging.INFO, logger="services.robot.sim_faults")
+    caplog.set_level(logging.INFO, logger="services.robot.sim.faults")
     world = world_with(seed=1, move_handle_after_approach=True)
     before, handle = world.cfg, world.handle_xyz_m()
     world.step((0, 0, 0.3), gripper_closed=False, base_pose=(0.25, -0.05, 0.0), now_secs=1.0)
@@ -176,7 +176,7 @@ def test_the_moved_fridge_is_where_the_camera_and_the_sonar_see_it():
 
 
 def test_the_hidden_object_is_gone_from_the_view_and_the_frame_for_its_window(caplog):
-    caplog.set_level(logging.INFO, logger="services.robot.sim_faults")
+    caplog.set_level(logging.INFO, logger="services.robot.sim.faults")
     world = world_with(hide_object=True, hide_secs=3.0)
     assert magenta_px(render_camera(world, START, size_px=SMALL_PX)) > 0
     # Facing away, it is not seen yet, so the window has not started.
@@ -214,7 +214,7 @@ def test_the_simulated_camera_loses_the_handle_for_hide_secs_of_simulation_time(
 
 
 def test_a_locked_door_never_turns_and_the_pulled_handle_slips_out(caplog):
-    caplog.set_level(logging.INFO, logger="services.robot.sim_faults")
+    caplog.set_level(logging.INFO, logger="services.robot.sim.faults")
     world = world_with(door_locked=True)
     cfg = world.cfg
     shut = world.handle_xyz_m()
@@ -268,7 +268,8 @@ def test_bad_fault_settings_are_refused_by_name(override, message):
 
 
 def test_the_config_split_keeps_the_old_imports():
-    from services.robot import config, world_config
+    from services.robot import config
+    from services.robot.sim import world_config
 
     assert config.WorldConfig is world_config.WorldConfig
     assert config.CameraConfig is world_config.CameraConfig

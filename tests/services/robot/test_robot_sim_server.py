@@ -8,11 +8,11 @@ import time
 import pytest
 import serial
 
-from services.robot.arcos import Cmd, command
-from services.robot.packets import SyncReply, decode_packet
-from services.robot.receiver import PacketReceiver
-from services.robot.sim_server import SimulatorServer
-from services.robot.simulator import serve_simulator
+from services.robot.protocol.arcos import Cmd, command
+from services.robot.protocol.packets import SyncReply, decode_packet
+from services.robot.protocol.receiver import PacketReceiver
+from services.robot.sim.launch import serve_simulator
+from services.robot.sim.server import SimulatorServer
 from tests.services.robot.conftest import FAST_SIM
 
 

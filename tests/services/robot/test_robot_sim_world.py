@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 
-from services.robot.arcos import Cmd
 from services.robot.config import INVENTED_ARM_JOINTS, SimConfig, WorldConfig
-from services.robot.sim_world import World, arm_tip_in_arm_base_m
-from services.robot.world_config import turned_about_start
+from services.robot.protocol.arcos import Cmd
+from services.robot.sim.world import World, arm_tip_in_arm_base_m
+from services.robot.sim.world_config import turned_about_start
 from tests.services.robot.simclock import Script
 
 

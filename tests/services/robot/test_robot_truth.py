@@ -7,10 +7,10 @@ import threading
 import msgspec
 
 from services.robot.config import PioneerConfig, RobotServiceConfig, SimConfig, WorldConfig
-from services.robot.faults import FaultConfig
 from services.robot.node import run
-from services.robot.sim_robot import SimRobot
-from services.robot.truth import SimTruth
+from services.robot.sim.fault_config import FaultConfig
+from services.robot.sim.in_process import SimRobot
+from services.robot.sim.truth import SimTruth
 from shared import keys
 from shared.session import client_config
 from tests.fakes.zenoh_client import wait_for_tokens

@@ -5,7 +5,7 @@ from __future__ import annotations
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from services.robot.txsched import TxScheduler
+from services.robot.driver.txsched import TxScheduler
 
 
 def drain(s: TxScheduler, now: float = 0.0) -> list[bytes]:

@@ -7,10 +7,10 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from services.robot.armpac import JointInfo
 from services.robot.config import RobotParams
-from services.robot.packets import Sip
-from services.robot.units import (
+from services.robot.protocol.armpac import JointInfo
+from services.robot.protocol.packets import Sip
+from services.robot.protocol.units import (
     JointCalibration,
     Odometry,
     aria_degrees,

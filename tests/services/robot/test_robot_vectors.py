@@ -6,7 +6,7 @@ import json
 from collections.abc import Callable
 from pathlib import Path
 
-from services.robot.arcos import (
+from services.robot.protocol.arcos import (
     Cmd,
     DecodedCommand,
     command,
@@ -18,9 +18,9 @@ from services.robot.arcos import (
     string_command,
     unframe,
 )
-from services.robot.armpac import ArmInfo, ArmPacket, JointInfo
-from services.robot.packets import Sip, SonarReading, SyncReply, decode_packet
-from services.robot.receiver import PacketReceiver
+from services.robot.protocol.armpac import ArmInfo, ArmPacket, JointInfo
+from services.robot.protocol.packets import Sip, SonarReading, SyncReply, decode_packet
+from services.robot.protocol.receiver import PacketReceiver
 
 # name -> (how our encoder builds it, what the robot decodes from it)
 COMMANDS: dict[str, tuple[Callable[[], bytes], DecodedCommand]] = {
