@@ -112,10 +112,14 @@ def _grab(m: Motor, action: Action) -> bool:
     close beside it (after a slip, Reach is skipped as its post-conditions hold): the hand is
     aimed at where the object is seen before it closes.
     """
-    _let_go(m)  # a retry after a grasp that slipped
     hand, seen = m.body.hand(), object_at(m, action.object)
     if hand is not None and seen is not None and math.dist(hand, seen) > m.cfg.reach_within_m:
-        _aim(m, action.object, seen)
+        # Only a small correction: an object seen farther off is not at the hand, and the
+        # arm is not sent across the room on one percept (the re-plan reaches for it).
+        if math.dist(hand, seen) > m.cfg.grab_aim_within_m:
+            return False
+        if not _aim(m, action.object, seen):
+            return False
     return _gripper(m, action, close=True)
 
 

@@ -52,50 +52,62 @@ def pull_door(m: Motor, action: Action, *, width_m: float) -> bool:
     seen: a handle that slipped out of the hand stays behind, and a hand that waited for it
     would never show the slip.
     """
-    seen = m.body.snapshot(newer_than=m.body.now() - m.cfg.stale_secs, timeout_secs=0.5)
-    start = _world_of(m, m.body.hand())
-    heading = _heading_rad(m)
-    if seen is None or start is None or heading is None:
+    start = _door_start(m, action, width_m=width_m)
+    if start is None:
         return False
-    opened = float(seen.state.get(f"{action.object}.door_angle_rad", 0.0))
-    to_rad = max(opened, m.cfg.carry_angle_rad)
+    hand_m, prior_xy_m, step_rad = start
     sense = opening_sense(m.cfg.hinge_side)
-    prior = assumed_hinge_xy_m(
-        start[:2],
-        heading_rad=heading,
-        width_m=width_m,
-        opened_rad=opened,
-        hinge_side=m.cfg.hinge_side,
-    )
-    hinge, places, z_m = prior, [start[:2]], start[2]
-    step_rad = (to_rad - opened) / m.cfg.carry_points
-    previous = start
+    hinge_xy_m, seen_xy_m = prior_xy_m, [hand_m[:2]]
     held = _held_facts(action)
     for _ in range(m.cfg.carry_points):
-        hinge = fit_hinge_xy_m(
-            places,
+        hinge_xy_m = fit_hinge_xy_m(
+            seen_xy_m,
             width_m=width_m,
-            prior_xy_m=prior,
+            prior_xy_m=prior_xy_m,
             prior_sd_m=m.cfg.hinge_prior_sd_m,
             seen_sd_m=m.cfg.handle_seen_sd_m,
         )
-        at = angle_about(hinge, previous[:2])
-        x, y = on_arc_xy_m(hinge, width_m=width_m, angle_rad=at + sense * step_rad)
-        if not _step_to(m, (x, y, z_m), previous):
+        angle_rad = angle_about(hinge_xy_m, hand_m[:2]) + sense * step_rad
+        x, y = on_arc_xy_m(hinge_xy_m, width_m=width_m, angle_rad=angle_rad)
+        if not _step_to(m, (x, y, hand_m[2]), hand_m):
             return False
-        previous = (x, y, z_m)
+        hand_m = (x, y, hand_m[2])
         m.commanded()
         seen = m.body.snapshot(newer_than=m.mark, timeout_secs=1.0)
         if seen is not None and held and _slipped(m, seen, name=action.object, held=held):
             log.info("carry: %s not held any more: %s", action.object, dict(seen.state))
             return False
-        places.append(_handle_seen_xy_m(m, action.object, near=previous) or (x, y))
+        # Only what was seen: the point sent lies on the estimated arc and would confirm it.
+        handle = _handle_seen_xy_m(m, action.object, near=hand_m)
+        if handle is not None:
+            seen_xy_m.append(handle)
     log.info(
-        "carry: hinge refitted %.3f m from the assumed one, from %d places",
-        math.dist(hinge, prior),
-        len(places),
+        "carry: hinge %.3f m from the assumed one, fitted to %d places",
+        math.dist(hinge_xy_m, prior_xy_m),
+        len(seen_xy_m) - 1,
     )
     return m.until(action.adds, action.schema.watchdog_secs)
+
+
+def _door_start(
+    m: Motor, action: Action, *, width_m: float
+) -> tuple[Vec3, tuple[float, float], float] | None:
+    """Where the hand is (odometry frame), the hinge assumed, and the angle of each step."""
+    seen = m.body.snapshot(newer_than=m.body.now() - m.cfg.stale_secs, timeout_secs=0.5)
+    hand_m = _world_of(m, m.body.hand())
+    heading_rad = _heading_rad(m)
+    if seen is None or hand_m is None or heading_rad is None:
+        return None
+    opened_rad = float(seen.state.get(f"{action.object}.door_angle_rad", 0.0))
+    prior_xy_m = assumed_hinge_xy_m(
+        hand_m[:2],
+        heading_rad=heading_rad,
+        width_m=width_m,
+        opened_rad=opened_rad,
+        hinge_side=m.cfg.hinge_side,
+    )
+    to_rad = max(opened_rad, m.cfg.carry_angle_rad)
+    return hand_m, prior_xy_m, (to_rad - opened_rad) / m.cfg.carry_points
 
 
 def _held_facts(action: Action) -> frozenset[str]:
@@ -124,7 +136,8 @@ def _handle_seen_xy_m(m: Motor, name: str, *, near: Vec3) -> tuple[float, float]
     if obj is None or not obj.visible or obj.position_m is None:
         return None
     p = m.body.to_world(obj.position_m)
-    if p is None or math.dist(p[:2], near[:2]) > m.cfg.handle_place_within_m:
+    # Written to refuse NaN too: a place that is not a number says nothing of the arc.
+    if p is None or not math.dist(p[:2], near[:2]) <= m.cfg.handle_place_within_m:
         return None
     return (p[0], p[1])
 
@@ -177,9 +190,11 @@ def _hand_to(m: Motor, point_world: Vec3, *, wait: bool = True) -> bool:
     if not reached:
         return False
     sent = m.body.arm(joints)
-    if wait:
-        m.body.wait_arm(sent, tolerance_rad=m.cfg.arm_tolerance_rad, timeout_secs=5.0)
-    return True
+    if not wait:
+        return True
+    # An arm that did not get there (a door that does not give) is not pulled on from a point
+    # it never reached.
+    return m.body.wait_arm(sent, tolerance_rad=m.cfg.arm_tolerance_rad, timeout_secs=5.0)
 
 
 def _reach_of(m: Motor, point_world: Vec3) -> float:

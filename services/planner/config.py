@@ -16,7 +16,8 @@ def _check(ok: bool, message: str) -> None:
 class ExecutionConfig:
     """How ``actions/execute`` carries actions out on the robot and watches them."""
 
-    # Tries of an action's own motor commands before the inverse function looks for another way.
+    # Tries of an action's own motor commands again, while its pre-conditions still hold,
+    # before the inverse function looks for another way (at once when they do not).
     retries: int = 1
     # Re-plans (a new sequence from the current percept) allowed in one execution.
     replans: int = 4
@@ -35,6 +36,9 @@ class ExecutionConfig:
     reach_corrections: int = 3
     # ... until the hand is within this of the object, metres.
     reach_within_m: float = 0.01
+    # Grab first puts the hand on the seen object when it is at most this far off, metres;
+    # farther, the hand is not at it and Grab fails (the percepts' "at hand" is 7 cm).
+    grab_aim_within_m: float = 0.08
     # While carrying, the base backs away when the hand's next point comes nearer the arm's base
     # than the first distance, until it is the second away, metres (the arm cannot fold more).
     carry_near_m: float = 0.36
@@ -72,6 +76,7 @@ class ExecutionConfig:
         _check(self.hinge_prior_sd_m > 0, "hinge_prior_sd_m must be > 0")
         _check(self.handle_seen_sd_m > 0, "handle_seen_sd_m must be > 0")
         _check(self.handle_place_within_m > 0, "handle_place_within_m must be > 0")
+        _check(self.grab_aim_within_m > 0, "grab_aim_within_m must be > 0")
         _check(self.command_period_secs > 0 and self.stale_secs > 0, "periods must be > 0")
         _check(len(self.home_joints_rad) == 5, "home_joints_rad needs 5 values")
 

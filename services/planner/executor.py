@@ -4,10 +4,11 @@ The arm starts at its home pose. For each action A_i: (1) when its post-conditio
 already it is skipped; when its pre-conditions do not hold in the current percept, the inverse
 function finds actions that make them hold, which run first; (2) its motor side runs
 (``behaviours.py``) while fresh snapshots are watched until its post-conditions hold or its
-watchdog passes; on failure the same motor commands are tried again, then the inverse function
-looks for another way from the new percept to A_i's post-conditions; (3) the next action
-follows. When no action is found, the robot is stopped (base and arm) and the reason is
-reported.
+watchdog passes; on failure the same motor commands are tried again while A_i's
+pre-conditions still hold (a handle that slipped out of the hand is not pulled on again), then,
+or at once when they do not, the inverse function looks for another way from the new percept
+to A_i's post-conditions; (3) the next action follows. When no action is found, the robot is
+stopped (base and arm) and the reason is reported.
 """
 
 from __future__ import annotations

@@ -133,8 +133,10 @@ class StateGenerator:
         }
         self._compiled = self._expand()
         self.history: deque[dict[str, Value]] = deque(maxlen=history)
-        # Per object: where its moves by a hand are counted from, and where it was last.
+        # Per object: where its moves by a hand are counted from, where it was first seen and
+        # where it was last (see `_moved_by_hand_m`).
         self._origin: dict[str, Vec3] = {}
+        self._first_seen: dict[str, Vec3] = {}
         self._last: dict[str, Vec3] = {}
 
     def _expand(self) -> list[tuple[str, bool, ast.expr]]:
@@ -180,6 +182,7 @@ class StateGenerator:
         """Forget the history and where objects were first seen."""
         self.history.clear()
         self._origin.clear()
+        self._first_seen.clear()
         self._last.clear()
 
     def measure(self, reading: Reading) -> dict[str, Value]:
@@ -210,7 +213,7 @@ class StateGenerator:
             if p is None:
                 continue
             _put_xyz(now, name, p)
-            now[f"{name}.moved_m"] = self._moved_by_hand_m(name, p)
+            now[f"{name}.moved_m"] = self._moved_by_hand_m(name, p, reading.hand_m)
             for key, value in (
                 (f"{name}.range_m", _dist(p, reading.base_m)),
                 (f"{name}.distance_m", _dist(p, reading.hand_m)),
@@ -224,22 +227,34 @@ class StateGenerator:
                     now[f"{name}.apart_m"] = math.dist(moved, hand_moved)
         return now
 
-    def _moved_by_hand_m(self, name: str, p: Vec3) -> float:
-        """How far ``name`` has moved from its origin, counting only moves with a hand at it.
+    def _moved_by_hand_m(self, name: str, p: Vec3, hand_m: Vec3 | None) -> float:
+        """How far ``name`` has moved by a hand: from its origin, and at most from where first seen.
 
-        A move while no hand was at the object (in the last snapshot) is the world's: the
-        fridge pushed aside, a percept's error shrinking as the robot drives nearer, an object
-        seen elsewhere after it was hidden. The origin moves with it, so that such a move
-        opens no door and carries no cylinder; what a hand moves stays counted after it lets go.
+        A move while no hand was at the object is the world's: the fridge pushed aside, a
+        percept's error shrinking as the robot drives nearer, an object seen elsewhere after it
+        was hidden. The origin moves with it, so that such a move opens no door and carries no
+        cylinder, while what a hand moved stays counted after it lets go. "At" the hand is
+        within ``contact_m`` now or in any of the last ``window`` snapshots, so that a hand
+        wavering about the contact distance does not drop the steps of a pull. And never more
+        than from where it was first seen: a door that someone shut again (or a demonstration
+        played again from its start) reads shut, whatever the hand had moved before.
         """
+        first = self._first_seen.setdefault(name, p)
         origin = self._origin.setdefault(name, p)
         last = self._last.get(name)
-        if last is not None and not (self.history and self.history[-1].get(f"{name}.at_hand")):
+        if last is not None and not self._at_hand_lately(name, p, hand_m):
             dx, dy, dz = p[0] - last[0], p[1] - last[1], p[2] - last[2]
             origin = (origin[0] + dx, origin[1] + dy, origin[2] + dz)
             self._origin[name] = origin
         self._last[name] = p
-        return math.dist(origin, p)
+        return min(math.dist(origin, p), math.dist(first, p))
+
+    def _at_hand_lately(self, name: str, p: Vec3, hand_m: Vec3 | None) -> bool:
+        contact = self.rules.params.get("contact_m", 0.0)
+        if hand_m is not None and math.dist(p, hand_m) <= contact:
+            return True
+        window = int(self.rules.params.get("window", 3))
+        return any(s.get(f"{name}.at_hand") is True for s in list(self.history)[-window:])
 
     def _in_hand(self, name: str, seen_m: Vec3 | None, reading: Reading) -> bool:
         """Whether ``name`` is to be taken where the hand is rather than where it is seen.

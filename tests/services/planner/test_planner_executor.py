@@ -223,12 +223,24 @@ def test_the_post_conditions_holding_already_skip_the_action():
     assert ("Search", "skipped") in statuses
 
 
-def test_a_grab_that_slips_is_tried_again_and_the_door_still_opens():
+def test_a_grab_that_slips_is_replanned_at_once_and_the_door_still_opens():
     body = FakeBody(slips=1)
     outcome, statuses = _run(body)
     assert outcome.success, outcome.reason  # type: ignore[attr-defined]
-    assert ("Grab", "retrying") in statuses or ("Grab", "replanning") in statuses
-    assert outcome.retries + outcome.replans >= 1  # type: ignore[attr-defined]
+    # The gripper closed on nothing: Grab's pre-conditions (gripper open) are gone, so the
+    # same commands are not tried again; the inverse function opens the gripper first.
+    assert ("Grab", "retrying") not in statuses and ("Grab", "replanning") in statuses
+    assert ("OpenGripper", "done") in statuses
+    assert (outcome.retries, outcome.replans) == (0, 1)  # type: ignore[attr-defined]
+
+
+def test_an_action_whose_pre_conditions_still_hold_is_tried_again_first():
+    body = FakeBody(locked=True)
+    outcome, statuses = _run(body, replans=0)
+    assert not outcome.success  # type: ignore[attr-defined]
+    # Still holding the shut door's handle after a pull: the same pull once more, then stop.
+    assert ("Carry", "retrying") in statuses and ("Carry", "replanning") not in statuses
+    assert outcome.retries == 1  # type: ignore[attr-defined]
 
 
 def test_a_grab_that_keeps_slipping_is_replanned_then_stops_the_robot_with_a_reason():

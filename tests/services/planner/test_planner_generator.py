@@ -309,3 +309,25 @@ def test_a_door_let_go_out_of_view_stays_open_and_the_hand_away():
     assert snap["fridge_handle.visible"] is False
     assert snap["fridge_handle.door"] == "open"
     assert snap["fridge_handle.held"] is False and snap["fridge_handle.at_hand"] is False
+
+
+def test_a_door_shut_again_by_someone_else_reads_shut():
+    gen = StateGenerator(RULES, DOMAIN.machines, OBJECTS)
+    snaps = [gen.update(r) for r in robot_opens_the_door()]
+    assert snaps[-1]["fridge_handle.door"] == "open"
+    t, away = robot_opens_the_door()[-1].t_secs, (0.8, 0.0, 0.35)
+    for i in range(1, 4):  # the hand is away; the handle is seen back at its shut place
+        snap = gen.update(_robot_reading(t + 0.1 * i, handle_at(0.0), away, closed=False))
+    assert snap["fridge_handle.door"] == "shut"
+    assert snap["fridge_handle.door_angle_rad"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_gripper_closed_at_a_remembered_place_holds_nothing():
+    gen = StateGenerator(RULES, DOMAIN.machines, OBJECTS)
+    shut, away = handle_at(0.0), (0.8, 0.0, 0.35)
+    gen.update(_robot_reading(0.0, shut, away, closed=False))
+    gen.update(_robot_reading(0.1, shut, away, closed=False))
+    # Out of view now; the hand goes to where it was last seen and closes on nothing.
+    gen.update(_robot_reading(0.2, None, shut, closed=False, visible=False))
+    snap = gen.update(_robot_reading(0.3, None, shut, closed=True, visible=False))
+    assert snap["fridge_handle.at_hand"] is True and snap["fridge_handle.held"] is False
