@@ -90,7 +90,7 @@ def _add_exec_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--turn-deg",
         type=float,
         default=0.0,
-        help="turn the scene this far (left) about the robot's start; from about 35 the handle "
+        help="turn the scene this far (left) about the robot's start; from about 30 the handle "
         "is out of view at the start and Search must find it",
     )
     check.add_argument("--json", action="store_true", help="print one JSON object instead")
@@ -105,6 +105,9 @@ def _run_exec_check(args: argparse.Namespace) -> int:
         print(f"exec-check: --fault takes all or some of {', '.join(FAULTS)}", file=sys.stderr)
         return 2
     seeds = [int(s) for s in args.seeds.split(",")]
+    if not math.isfinite(args.turn_deg):
+        print("exec-check: --turn-deg must be a finite number of degrees", file=sys.stderr)
+        return 2
     turn_rad = math.radians(args.turn_deg)
     runs = [run_exec(seed, fault, turn_rad=turn_rad) for fault in faults for seed in seeds]
     print(json.dumps(summary(runs), indent=2) if args.json else table(runs))

@@ -139,7 +139,7 @@ def robot_config(seed: int, fault: str, *, turn_rad: float = 0.0) -> RobotServic
     """The simulated robot of ``seed`` with ``fault`` (one of FAULTS) switched on.
 
     ``turn_rad`` turns the scene about the robot's start (``turned_about_start``): from about
-    35 degrees either way the handle is out of view at the start, and Search must find it.
+    30 degrees either way the handle is out of view at the start, and Search must find it.
     """
     if fault not in FAULTS:
         raise ValueError(f"fault must be one of {FAULTS}, got {fault!r}")
@@ -276,6 +276,7 @@ def summary(runs: list[ExecRun]) -> dict[str, Any]:
             ),
             "retries": [r.retries for r in mine],
             "replans": [r.replans for r in mine],
+            "turn_deg": sorted({round(r.turn_deg, 1) for r in mine}),
         }
     return {"faults": per_fault, "runs": [r.__dict__ for r in runs]}
 

@@ -10,6 +10,7 @@ reads nothing of the simulator: no robot service import, no key a real robot lac
 from __future__ import annotations
 
 import ast
+import json
 import math
 from pathlib import Path
 
@@ -67,6 +68,27 @@ def test_exec_check_flags_reach_the_command():
     )
     assert (args.seeds, args.fault, args.turn_deg, args.json) == ("3,4", "all", 90.0, True)
     assert args.func.__name__ == "_run_exec_check"
+
+
+def test_exec_check_turn_reaches_each_run_and_the_summary(monkeypatch, capsys):
+    import services.exec_check as exec_check
+
+    asked: list[tuple[int, str, float]] = []
+
+    def fake_run(seed, fault, *, turn_rad=0.0):
+        asked.append((seed, fault, turn_rad))
+        run = exec_check.ExecRun(seed, fault, True, "", 0, 0, OPEN_RAD, OPEN_RAD, 1.0, 2.0, 3, True)
+        run.turn_deg = math.degrees(turn_rad)
+        return run
+
+    monkeypatch.setattr(exec_check, "run_exec", fake_run)
+    parser = build_parser()
+    args = parser.parse_args(["exec-check", "--seeds", "3", "--turn-deg", "90", "--json"])
+    assert args.func(args) == 0
+    assert asked == [(3, "none", pytest.approx(math.pi / 2))]
+    assert json.loads(capsys.readouterr().out)["faults"]["none"]["turn_deg"] == [90.0]
+    args = parser.parse_args(["exec-check", "--turn-deg", "nan"])
+    assert args.func(args) == 2 and asked == [(3, "none", pytest.approx(math.pi / 2))]
 
 
 #: What the planner may use: keys a real robot's stack has too (its state and commands, the
