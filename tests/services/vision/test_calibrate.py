@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from services.vision.calibrate import (
 from services.vision.config import DetectorConfig, VisionConfig
 from services.vision.detect import Detector, detect
 from services.vision.pipeline import new_state, process_frame
-from services.vision.render import GroundTruth, RenderConfig, render
+from services.vision.render import GroundTruth, RenderConfig, render_lazily
 
 MARKERS = ("head", "neck", "shoulder", "elbow", "wrist")
 
@@ -38,8 +39,13 @@ def positions(truth: GroundTruth, i: int = 0) -> dict[str, list[float]]:
 
 @pytest.fixture(scope="module")
 def scene(letters: Path) -> tuple[list[np.ndarray], GroundTruth]:
-    frames, truth = render(RenderConfig(num_frames=60))
-    return frames[:12], truth
+    """The first 12 frames of the default 60-frame demonstration and their truth.
+
+    Rendered lazily, so the 48 frames no test reads are never drawn (the truth of frames 0-11
+    is filled in as they are).
+    """
+    frames, truth = render_lazily(RenderConfig(num_frames=60))
+    return list(itertools.islice(frames, 12)), truth
 
 
 def found_at(frame: np.ndarray, cfg: DetectorConfig, where: dict[str, list[float]]) -> set[str]:
