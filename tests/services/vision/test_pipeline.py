@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from services.vision.render import (
     MarkerOcclusion,
     RenderConfig,
     render,
+    render_lazily,
 )
 
 MARKERS = ("head", "neck", "shoulder", "elbow", "wrist")
@@ -207,6 +209,16 @@ def test_distractors_that_break_the_body_are_ignored(tmp_path: Path, letters: Pa
     assert np.median(marker_errors(results, truth)) < 1.0
 
 
+@pytest.fixture(scope="module")
+def good_frames(letters: Path) -> tuple[np.ndarray, ...]:
+    """The first two frames of a 3-frame demonstration, read-only (the tests share them)."""
+    frames, _ = render_lazily(RenderConfig(num_frames=3))
+    good = tuple(itertools.islice(frames, 2))
+    for frame in good:
+        frame.setflags(write=False)
+    return good
+
+
 @pytest.mark.parametrize(
     ("frame", "reason"),
     [
@@ -221,10 +233,8 @@ def test_distractors_that_break_the_body_are_ignored(tmp_path: Path, letters: Pa
         ([[1, 2, 3]], "not an image"),
     ],
 )
-def test_bad_frames_never_crash(default_video, frame, reason: str) -> None:
-    from services.vision.render import render as render_frames
-
-    good, _ = render_frames(RenderConfig(num_frames=3))
+def test_bad_frames_never_crash(good_frames, frame, reason: str) -> None:
+    good = good_frames
     cfg = VisionConfig()
     state = new_state(cfg)
     assert process_frame(good[0], state, cfg).ok
@@ -252,8 +262,8 @@ def test_bgra_frames_are_used_and_a_lasting_size_change_is_accepted(letters: Pat
 
 
 def test_track_over_a_folder_gives_json_lines(tmp_path: Path, letters: Path) -> None:
-    frames, _ = render(RenderConfig(num_frames=30))
-    write_frames(tmp_path, frames[:6])
+    frames, _ = render_lazily(RenderConfig(num_frames=30))
+    write_frames(tmp_path, list(itertools.islice(frames, 6)))  # the first 6 of 30, drawn alone
     results = list(track(tmp_path, VisionConfig(), num_frames=4))
     assert len(results) == 4
     line = json.loads(json.dumps(results[-1].to_dict()))
