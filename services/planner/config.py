@@ -4,12 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from shared.config import require
+
 SEARCH_NAMES = ("astar", "bfs")
-
-
-def _check(ok: bool, message: str) -> None:
-    if not ok:
-        raise ValueError(message)
 
 
 @dataclass(frozen=True)
@@ -70,15 +67,15 @@ class ExecutionConfig:
     stale_secs: float = 1.0
 
     def __post_init__(self) -> None:
-        _check(self.retries >= 0 and self.replans >= 0, "retries and replans must be >= 0")
-        _check(self.carry_points >= 2, "carry_points must be >= 2")
-        _check(self.hinge_side in ("right", "left"), "hinge_side must be right or left")
-        _check(self.hinge_prior_sd_m > 0, "hinge_prior_sd_m must be > 0")
-        _check(self.handle_seen_sd_m > 0, "handle_seen_sd_m must be > 0")
-        _check(self.handle_place_within_m > 0, "handle_place_within_m must be > 0")
-        _check(self.grab_aim_within_m > 0, "grab_aim_within_m must be > 0")
-        _check(self.command_period_secs > 0 and self.stale_secs > 0, "periods must be > 0")
-        _check(len(self.home_joints_rad) == 5, "home_joints_rad needs 5 values")
+        require(self.retries >= 0 and self.replans >= 0, "retries and replans must be >= 0")
+        require(self.carry_points >= 2, "carry_points must be >= 2")
+        require(self.hinge_side in ("right", "left"), "hinge_side must be right or left")
+        require(self.hinge_prior_sd_m > 0, "hinge_prior_sd_m must be > 0")
+        require(self.handle_seen_sd_m > 0, "handle_seen_sd_m must be > 0")
+        require(self.handle_place_within_m > 0, "handle_place_within_m must be > 0")
+        require(self.grab_aim_within_m > 0, "grab_aim_within_m must be > 0")
+        require(self.command_period_secs > 0 and self.stale_secs > 0, "periods must be > 0")
+        require(len(self.home_joints_rad) == 5, "home_joints_rad needs 5 values")
 
 
 @dataclass(frozen=True)
@@ -133,14 +130,14 @@ class PlannerConfig:
     )
 
     def __post_init__(self) -> None:
-        _check(self.search in SEARCH_NAMES, f"search must be one of {SEARCH_NAMES}")
-        _check(self.max_states >= 100, "max_states must be >= 100")
-        _check(self.max_search_secs > 0, "max_search_secs must be > 0")
-        _check(self.max_objects >= 1, "max_objects must be >= 1")
-        _check(self.history >= 4, "history must be >= 4")
-        _check(self.hold_snapshots >= 1, "hold_snapshots must be >= 1")
-        _check(self.watched_size >= 10, "watched_size must be >= 10")
-        _check(self.state_rate_hz > 0, "state_rate_hz must be > 0")
-        _check(self.stale_secs > 0, "stale_secs must be > 0")
-        _check(self.demonstrator_arm_m > 0, "demonstrator_arm_m must be > 0")
-        _check(0 < self.robot_reach_share <= 1, "robot_reach_share must be in (0, 1]")
+        require(self.search in SEARCH_NAMES, f"search must be one of {SEARCH_NAMES}")
+        require(self.max_states >= 100, "max_states must be >= 100")
+        require(self.max_search_secs > 0, "max_search_secs must be > 0")
+        require(self.max_objects >= 1, "max_objects must be >= 1")
+        require(self.history >= 4, "history must be >= 4")
+        require(self.hold_snapshots >= 1, "hold_snapshots must be >= 1")
+        require(self.watched_size >= 10, "watched_size must be >= 10")
+        require(self.state_rate_hz > 0, "state_rate_hz must be > 0")
+        require(self.stale_secs > 0, "stale_secs must be > 0")
+        require(self.demonstrator_arm_m > 0, "demonstrator_arm_m must be > 0")
+        require(0 < self.robot_reach_share <= 1, "robot_reach_share must be in (0, 1]")

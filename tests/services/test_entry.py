@@ -84,7 +84,7 @@ def test_the_parser_names_the_program():
 
 
 # The services whose ``__main__`` is a `ServiceEntry`.
-ENTRIES = ("robot", "schema", "library", "vision")
+ENTRIES = ("robot", "schema", "library", "vision", "planner")
 
 
 @pytest.mark.parametrize("name", [n for n in available_services() if n in ENTRIES])
