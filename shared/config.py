@@ -37,6 +37,18 @@ def require_positive(name: str, value: float) -> None:
         raise ValueError(f"{name} must be > 0, got {value}")
 
 
+def with_db_in(cfg: C, data_dir: Path | None, db_name: str) -> C:
+    """``cfg`` with its ``db_path`` in ``data_dir`` (created), unless a path is set already.
+
+    For the services that keep a database (a dataclass configuration with a ``db_path``).
+    """
+    if data_dir is None or getattr(cfg, "db_path", None):
+        return cfg
+    data_dir.mkdir(parents=True, exist_ok=True)
+    out: C = dataclasses.replace(cfg, db_path=str(data_dir / db_name))  # type: ignore[type-var]
+    return out
+
+
 def load_config(
     cls: type[C],
     *,

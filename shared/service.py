@@ -15,13 +15,14 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import KW_ONLY, dataclass
+from dataclasses import KW_ONLY, dataclass, field
+from pathlib import Path
 from typing import Any, Generic, TypeVar
 
 import zenoh
 
 from shared.cli import add_common_args, service_config, setup_logging, zenoh_config
-from shared.config import ConfigError
+from shared.config import ConfigError, with_db_in
 from shared.runtime import ServiceRuntime, stop_on_signals, wait_for_stop
 from shared.session import ZenohConfig, open_session
 
@@ -151,3 +152,21 @@ class ServiceEntry(Generic[C]):
             )
 
         return run_main(self.service, args, body)
+
+
+@dataclass(frozen=True)
+class StoredServiceEntry(ServiceEntry[C]):
+    """A service that keeps a database: ``--data-dir`` is where (``db_name`` in it)."""
+
+    # The database's file name in ``--data-dir``.
+    db_name: str = field(kw_only=True)
+
+    def add_flags(self, parser: argparse.ArgumentParser) -> None:
+        """Add ``--data-dir``."""
+        parser.add_argument(
+            "--data-dir", type=Path, help=f"folder of {self.db_name} (default: in memory only)"
+        )
+
+    def configure(self, cfg: C, args: argparse.Namespace) -> C:
+        """Return ``cfg`` with its database in ``--data-dir``."""
+        return with_db_in(cfg, args.data_dir, self.db_name)

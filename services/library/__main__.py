@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
-from pathlib import Path
 
 from services.library.config import LibraryConfig
-from services.library.node import run, with_data_dir
-from shared.service import ServiceEntry
+from services.library.node import DB_NAME, run
+from shared.service import StoredServiceEntry
 
 DESCRIPTION = (
     "Answer library/classify, library/learn, library/templates (and library/templates/<label>, "
@@ -17,21 +15,7 @@ DESCRIPTION = (
 )
 
 
-class LibraryEntry(ServiceEntry[LibraryConfig]):
-    """The library service's flag: ``--data-dir``, where its database lives."""
-
-    def add_flags(self, parser: argparse.ArgumentParser) -> None:
-        """Add ``--data-dir``."""
-        parser.add_argument(
-            "--data-dir", type=Path, help="folder of library.sqlite (default: in memory only)"
-        )
-
-    def configure(self, cfg: LibraryConfig, args: argparse.Namespace) -> LibraryConfig:
-        """Return ``cfg`` with its database in ``--data-dir``."""
-        return with_data_dir(cfg, args.data_dir)
-
-
-ENTRY = LibraryEntry("library", LibraryConfig, run, description=DESCRIPTION)
+ENTRY = StoredServiceEntry("library", LibraryConfig, run, description=DESCRIPTION, db_name=DB_NAME)
 build_parser = ENTRY.build_parser
 main = ENTRY.main
 

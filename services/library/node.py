@@ -10,7 +10,6 @@ from __future__ import annotations
 import logging
 import threading
 from collections.abc import Callable
-from dataclasses import replace
 from pathlib import Path
 
 import zenoh
@@ -19,6 +18,7 @@ from services.library.config import LibraryConfig
 from services.library.handlers import LibraryHandlers
 from services.library.library import Library
 from shared import keys
+from shared.config import with_db_in
 from shared.messages import (
     ClassifyRequest,
     Empty,
@@ -41,10 +41,7 @@ DB_NAME = "library.sqlite"
 
 def with_data_dir(cfg: LibraryConfig, data_dir: Path | None) -> LibraryConfig:
     """``cfg`` with its database in ``data_dir`` (created), unless a path is set already."""
-    if data_dir is None or cfg.db_path is not None:
-        return cfg
-    data_dir.mkdir(parents=True, exist_ok=True)
-    return replace(cfg, db_path=str(data_dir / DB_NAME))
+    return with_db_in(cfg, data_dir, DB_NAME)
 
 
 def run(

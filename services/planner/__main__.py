@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
-from pathlib import Path
 
 from services.planner.config import PlannerConfig
-from services.planner.node import run, with_data_dir
-from shared.service import ServiceEntry
+from services.planner.node import DB_NAME, run
+from shared.service import StoredServiceEntry
 
 DESCRIPTION = (
     "Answer actions/plan, actions/learn, actions/execute (rehearsal) and the complex-action "
@@ -17,21 +15,7 @@ DESCRIPTION = (
 )
 
 
-class PlannerEntry(ServiceEntry[PlannerConfig]):
-    """The planner service's flag: ``--data-dir``, where its database lives."""
-
-    def add_flags(self, parser: argparse.ArgumentParser) -> None:
-        """Add ``--data-dir``."""
-        parser.add_argument(
-            "--data-dir", type=Path, help="folder of actions.sqlite (default: in memory only)"
-        )
-
-    def configure(self, cfg: PlannerConfig, args: argparse.Namespace) -> PlannerConfig:
-        """Return ``cfg`` with its database in ``--data-dir``."""
-        return with_data_dir(cfg, args.data_dir)
-
-
-ENTRY = PlannerEntry("planner", PlannerConfig, run, description=DESCRIPTION)
+ENTRY = StoredServiceEntry("planner", PlannerConfig, run, description=DESCRIPTION, db_name=DB_NAME)
 build_parser = ENTRY.build_parser
 main = ENTRY.main
 

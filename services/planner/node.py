@@ -13,7 +13,6 @@ import logging
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +31,7 @@ from services.planner.percepts import PerceptBuffer
 from services.planner.store import ActionStore
 from services.planner.watched import WatchedHistory
 from shared import keys
+from shared.config import with_db_in
 from shared.messages import (
     ActionLearnRequest,
     ActionsImportRequest,
@@ -55,10 +55,7 @@ DB_NAME = "actions.sqlite"
 
 def with_data_dir(cfg: PlannerConfig, data_dir: Path | None) -> PlannerConfig:
     """``cfg`` with its database in ``data_dir`` (created), unless a path is set already."""
-    if data_dir is None or cfg.db_path:
-        return cfg
-    data_dir.mkdir(parents=True, exist_ok=True)
-    return replace(cfg, db_path=str(data_dir / DB_NAME))
+    return with_db_in(cfg, data_dir, DB_NAME)
 
 
 def load_library(cfg: PlannerConfig) -> ActionLibrary:

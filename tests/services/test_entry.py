@@ -13,7 +13,7 @@ import pytest
 
 from services.registry import available_services
 from shared.config import require, require_positive
-from shared.service import ServiceEntry
+from shared.service import ServiceEntry, StoredServiceEntry
 
 
 @dataclass(frozen=True)
@@ -103,3 +103,24 @@ def test_the_config_checks_name_what_failed():
     for bad in (0.0, -1.0, math.nan):
         with pytest.raises(ValueError, match="rate_hz must be > 0"):
             require_positive("rate_hz", bad)
+
+
+@dataclass(frozen=True)
+class _StoredConfig:
+    db_path: str = ""
+
+
+def test_a_stored_service_keeps_its_database_in_the_data_dir_unless_one_is_set(tmp_path):
+    calls: list[dict[str, Any]] = []
+
+    def run(cfg: _StoredConfig, zenoh_cfg: object, **kwargs: Any) -> None:
+        calls.append({"cfg": cfg})
+
+    entry = StoredServiceEntry("toy", _StoredConfig, run, description="a toy", db_name="toy.db")
+    assert entry.main(["--data-dir", str(tmp_path / "d"), "--duration-secs", "0.1"]) == 0
+    assert calls[-1]["cfg"].db_path == str(tmp_path / "d" / "toy.db")
+    assert (tmp_path / "d").is_dir()
+    assert entry.main(["--duration-secs", "0.1"]) == 0 and calls[-1]["cfg"].db_path == ""
+    set_already = f"db_path:{tmp_path / 'mine.db'}"
+    assert entry.main(["--data-dir", str(tmp_path), "--cfg", set_already]) == 0
+    assert calls[-1]["cfg"].db_path == str(tmp_path / "mine.db")
