@@ -5,7 +5,9 @@ Both run in the same process over the same rendered 640x480 frames, on one OpenC
 The anchor is the loop everyone writes first: HSV conversion of the full frame, then
 ``cv2.inRange`` and ``cv2.moments`` per colour (two ranges for red). The percept does more
 (downscaled search, full-resolution refinement, tracking, the body model, correspondence and
-objects) and must still keep up: goal >= 300 fps and at most 1.5x the bare loop's time.
+objects) and must still keep up: goal >= 300 fps and at most 1.5x the bare loop's time. The
+percept also runs over the ``clutter`` and ``noise_jpeg`` conditions (``conditions``: boxes of
+the markers' hue families, noise and JPEG), where more regions are judged and split.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from collections.abc import Callable
 import cv2
 import numpy as np
 
+from services.vision.conditions import condition_config
 from services.vision.config import VisionConfig
 from services.vision.detect import Blob, Detector, detect, threshold
 from services.vision.pipeline import new_state, process_blobs, process_frame
@@ -82,6 +85,12 @@ def run(*, quick: bool = False) -> dict[str, object]:
     """Measure frames per second of the percept and of the bare loop; return a JSON-able dict."""
     n_frames, passes = (30, 3) if quick else (90, 7)
     frames, truth = render(RenderConfig(num_frames=n_frames, seed=7))
+    # The quick run (tests) renders few frames of the conditions: it checks the keys, not speed.
+    n_hard = 8 if quick else n_frames
+    hard = {
+        name: render(condition_config(name, seed=7, num_frames=n_hard))[0]
+        for name in ("clutter", "noise_jpeg")
+    }
     cfg = VisionConfig()
     size = (frames[0].shape[1], frames[0].shape[0])
     threads = cv2.getNumThreads()
@@ -94,12 +103,15 @@ def run(*, quick: bool = False) -> dict[str, object]:
                 "bare": lambda: bare_loop(frames, cfg),
                 "detect": lambda: detect_loop(frames, cfg),
                 "after_detection": lambda: after_detection_loop(blobs, cfg, size=size),
+                "clutter": lambda: percept_loop(hard["clutter"], cfg),
+                "noise_jpeg": lambda: percept_loop(hard["noise_jpeg"], cfg),
             },
             passes=passes,
         )
     finally:
         cv2.setNumThreads(threads)
-    ms = {name: 1000.0 * secs / n_frames for name, secs in best.items()}
+    counts = {"clutter": n_hard, "noise_jpeg": n_hard}
+    ms = {name: 1000.0 * secs / counts.get(name, n_frames) for name, secs in best.items()}
     report = _report(ms, size=size)
     report["frames"] = n_frames
     report["bare_marker_error_median_px"] = round(
@@ -119,6 +131,8 @@ def _report(ms: dict[str, float], *, size: tuple[int, int]) -> dict[str, object]
         "percept_ms_per_frame": round(ms["percept"], 3),
         "detect_ms_per_frame": round(ms["detect"], 3),
         "track_correspond_ms_per_frame": round(ms["after_detection"], 3),
+        "percept_fps_clutter": round(1000.0 / ms["clutter"], 1),
+        "percept_fps_noise_jpeg": round(1000.0 / ms["noise_jpeg"], 1),
         "bare_fps": round(1000.0 / ms["bare"], 1),
         "bare_ms_per_frame": round(ms["bare"], 3),
         "overhead_vs_bare": round(overhead, 3),
@@ -126,7 +140,10 @@ def _report(ms: dict[str, float], *, size: tuple[int, int]) -> dict[str, object]
         "share_of_camera_budget": round(ms["percept"] * CAMERA_FPS / 1000.0, 4),
         "goal_fps": GOAL_FPS,
         "goal_overhead": GOAL_OVERHEAD,
-        "meets_goal": bool(fps >= GOAL_FPS and overhead <= GOAL_OVERHEAD),
+        "meets_goal": bool(
+            min(fps, 1000.0 / ms["clutter"], 1000.0 / ms["noise_jpeg"]) >= GOAL_FPS
+            and overhead <= GOAL_OVERHEAD
+        ),
     }
 
 

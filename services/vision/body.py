@@ -17,57 +17,40 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 
+from services.vision.association import (
+    Choice,
+    body_consistency,
+    choose_blob,
+    fits_body,
+    select_blob,
+)
+from services.vision.body_state import ORDER, PARENT, BodyState
 from services.vision.config import TrackerConfig
 from services.vision.detect import Blob
 from services.vision.tracking import (
-    Track,
     correct,
-    gate_distance,
     predict,
     record_hit,
     record_miss,
     start_track,
 )
 
-# Child -> parent along the body chain; the neck is the root.
-PARENT = {"head": "neck", "shoulder": "neck", "elbow": "shoulder", "wrist": "elbow"}
-ORDER = ("neck", "head", "shoulder", "elbow", "wrist")
+__all__ = [
+    "ORDER",
+    "PARENT",
+    "BodyState",
+    "Choice",
+    "body_consistency",
+    "choose_blob",
+    "fits_body",
+    "select_blob",
+    "two_link_middle",
+    "update_body",
+]
+
 # How far an inferred elbow may be from the truth, pixels (a measurement sigma for the filter).
 _INFERRED_SIGMA_PX = 2.0
-# A limb within this share of its learnt length is fully consistent with the body.
-_LIMB_OK_SHARE = 0.2
-# Blobs this good (quality x consistency) are trusted; below _POOR a nearby blob is doubted.
-_GOOD = 0.5
-_POOR = 0.3
-# Where a child marker is sought from its parent before any limb is learnt, pixels.
-_SUPPORT_RANGE_PX = (15.0, 170.0)
-
-
-@dataclass(frozen=True)
-class Choice:
-    """The blob associated with a marker this frame, how much to trust it, and how it was found."""
-
-    blob: Blob
-    confidence: float
-    # Found by a whole-frame search instead of near the track's prediction: a new track.
-    reacquired: bool
-
-
-@dataclass
-class BodyState:
-    """Tracks of the five markers and the limb lengths learnt so far (child name -> pixels)."""
-
-    tracks: dict[str, Track] = field(default_factory=dict)
-    lengths_px: dict[str, float] = field(default_factory=dict)
-    samples_px: dict[str, list[float]] = field(default_factory=dict)
-    next_track_id: int = 0
-
-    def position(self, name: str) -> tuple[float, float] | None:
-        """Return a marker's current estimate, or None when it has no active track."""
-        track = self.tracks.get(name)
-        return (track.u_px, track.v_px) if track is not None and track.active else None
 
 
 def update_body(
@@ -103,136 +86,6 @@ def update_body(
     if cfg.infer_occluded_elbow:
         _infer_elbow(state, cfg)
     _learn_lengths(state, cfg)
-
-
-def choose_blob(
-    state: BodyState, name: str, candidates: list[Blob], *, cfg: TrackerConfig
-) -> Blob | None:
-    """Return the blob to associate with marker ``name``, or None (``select_blob``'s blob)."""
-    choice = select_blob(state, name, candidates, cfg=cfg)
-    return choice.blob if choice is not None else None
-
-
-def select_blob(
-    state: BodyState,
-    name: str,
-    candidates: list[Blob],
-    *,
-    cfg: TrackerConfig,
-    others: Mapping[str, list[Blob]] | None = None,
-) -> Choice | None:
-    """Return the blob to associate with marker ``name`` and its confidence, or None.
-
-    An active track takes the gated blob nearest its prediction (Mahalanobis), good blobs
-    before poor ones. With none near it (for ``reacquire_after_misses`` frames), or only a
-    poor one while a good one is elsewhere, it re-acquires: the best blob of the whole frame.
-    A marker without a track takes the best blob near its parent (for the neck: the one with
-    head and shoulder blobs around it, from ``others``). Blobs that break the body never count.
-    """
-    scored = [
-        (b, b.quality * body_consistency(state, name, (b.u_px, b.v_px), cfg=cfg))
-        for b in candidates
-    ]
-    plausible = [(b, score) for b, score in scored if score > 0.0]
-    if not plausible:
-        return None
-    track = state.tracks.get(name)
-    best = _best_anywhere(state, name, plausible, others=others or {})
-    if track is None or not track.active:
-        return Choice(best[0], best[1], reacquired=False)
-    gated = [
-        (d2, b, score)
-        for b, score in plausible
-        if (d2 := gate_distance(track, (b.u_px, b.v_px), cfg)) is not None
-    ]
-    pool = [g for g in gated if g[2] >= _GOOD] or gated
-    if pool:
-        _, b, score = min(pool, key=lambda g: g[0])
-        if score >= _POOR or best[1] < _GOOD or best[0] is b:
-            return Choice(b, score, reacquired=False)
-    elif track.misses + 1 < cfg.reacquire_after_misses or best[1] < _GOOD:
-        return None
-    return Choice(best[0], best[1], reacquired=True)
-
-
-def _best_anywhere(
-    state: BodyState,
-    name: str,
-    plausible: list[tuple[Blob, float]],
-    *,
-    others: Mapping[str, list[Blob]],
-) -> tuple[Blob, float]:
-    """Return the most likely blob for ``name`` in the whole frame, with its score."""
-    parent = state.position(PARENT[name]) if name in PARENT else None
-    length = state.lengths_px.get(name)
-
-    def likelihood(item: tuple[Blob, float]) -> float:
-        b, score = item
-        if parent is None:
-            # The root: count the head and shoulder blobs that could hang from it.
-            lo, hi = _SUPPORT_RANGE_PX
-            support = sum(
-                lo <= math.hypot(o.u_px - b.u_px, o.v_px - b.v_px) <= hi
-                for child in ("head", "shoulder")
-                for o in others.get(child, [])
-            )
-            return score * (1.0 + support)
-        d = math.hypot(b.u_px - parent[0], b.v_px - parent[1])
-        if length is not None:
-            return score / (1.0 + abs(d - length) / length)
-        # Before the limb is learnt, nearness says little (a fragment of a box beside the
-        # arm is nearer than the hand): shape counts far more than distance.
-        return score**4 / (1.0 + d / 100.0)
-
-    return max(plausible, key=likelihood)
-
-
-def fits_body(
-    state: BodyState, name: str, uv_px: tuple[float, float], *, cfg: TrackerConfig
-) -> bool:
-    """Return False when a marker at ``uv_px`` would break the learnt body."""
-    return body_consistency(state, name, uv_px, cfg=cfg) > 0.0
-
-
-def body_consistency(
-    state: BodyState, name: str, uv_px: tuple[float, float], *, cfg: TrackerConfig
-) -> float:
-    """Return how well a marker at ``uv_px`` fits the learnt body, 0 (breaks it) to 1.
-
-    The check uses the nearest joint up the chain that was measured this frame (a coasting
-    joint's prediction may have drifted): against the direct parent the limb must keep its
-    length within ``min_limb_ratio``..``max_limb_ratio`` (1 within 20 % of it); against a
-    farther joint the chain between them may fold but not stretch beyond ``max_limb_ratio`` of
-    its total length.
-    """
-    chain_px = 0.0
-    node = name
-    while node in PARENT:
-        length = state.lengths_px.get(node)
-        if length is None:
-            return 1.0
-        chain_px += length
-        anchor = state.tracks.get(PARENT[node])
-        if anchor is not None and anchor.active and anchor.measured:
-            d = math.hypot(uv_px[0] - anchor.u_px, uv_px[1] - anchor.v_px)
-            if node == name:
-                return _limb_score(d / length, cfg)
-            return 1.0 if d <= cfg.max_limb_ratio * chain_px else 0.0
-        node = PARENT[node]
-    return 1.0
-
-
-def _limb_score(ratio: float, cfg: TrackerConfig) -> float:
-    """Return 1 within 20 % of the learnt length, falling to 0.05 at the rejection ratios."""
-    lo, hi = cfg.min_limb_ratio, cfg.max_limb_ratio
-    if not lo <= ratio <= hi:
-        return 0.0
-    ok_lo, ok_hi = max(lo, 1.0 - _LIMB_OK_SHARE), min(hi, 1.0 + _LIMB_OK_SHARE)
-    if ratio < ok_lo:
-        return 0.05 + 0.95 * (ratio - lo) / (ok_lo - lo)
-    if ratio > ok_hi:
-        return 0.05 + 0.95 * (hi - ratio) / (hi - ok_hi)
-    return 1.0
 
 
 def two_link_middle(

@@ -15,7 +15,6 @@ Pixel convention: the centre of pixel (column c, row r) is (u, v) = (c, r).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import cv2
@@ -23,7 +22,13 @@ import numpy as np
 
 from services.vision.colour_masks import BITS_PER_GROUP, build_luts, colour_bounds, threshold
 from services.vision.config import ColourRange, DetectorConfig
-from services.vision.shape import ShapeLimits, marker_quality
+from services.vision.marker_regions import (
+    best_marker_component,
+    components,
+    core_centroid,
+    hue_peaks,
+)
+from services.vision.shape import ShapeLimits
 
 __all__ = [
     "Blob",
@@ -37,9 +42,10 @@ __all__ = [
 ]
 # A window whose best component is below this quality, or that holds a component too big for a
 # marker, may hold a marker merged with a region of another shade of its hue: the window is
-# split into narrow bands around its main hues (half-width, hue units).
+# split into narrow bands around its main hues (``marker_regions.hue_peaks``).
 _SPLIT_BELOW_QUALITY = 0.5
-_SPLIT_HALF_WIDTH = 5
+# Coarse regions filling more of their box than this are boxes, not markers.
+_COARSE_BOX_FILL = 0.93
 
 
 @dataclass(frozen=True, slots=True)
@@ -160,7 +166,7 @@ def detect_near(
     x1, y1 = min(w, round(uv_px[0]) + r + 1), min(h, round(uv_px[1]) + r + 1)
     if x1 - x0 < 3 or y1 - y0 < 3:
         return None
-    return _refine(frame_bgr, (x0, y0, x1, y1), cls, kernel=detector.kernel)
+    return _refine(frame_bgr, (x0, y0, x1, y1), cls, kernel=detector.kernel, split_poor=True)
 
 
 def _coarse_boxes(
@@ -180,13 +186,21 @@ def _coarse_boxes(
     stats[:, cv2.CC_STAT_TOP] += y
     # Coarse areas shrink blurred edges, so the floor is half the full-resolution one.
     area_full = stats[:, cv2.CC_STAT_AREA] * px_per_coarse
-    high = 1.5 * cls.max_area_px
+    low, high = 0.5 * cls.min_area_px, 1.5 * cls.max_area_px
     if cls.expected_area_px is not None and cls.shape is not None:
-        # A marker merged with a background region may still split at full resolution, so
-        # regions a few times a marker's size are refined; boxes larger than that are not.
-        high = min(high, 4.0 * cls.shape.area_ratio_limit[1] * cls.expected_area_px)
-        limit *= 2
-    keep = (area_full >= 0.5 * cls.min_area_px) & (area_full <= high)
+        # Only marker-sized regions are refined here: a marker merged with a box is sought
+        # around its track's prediction instead (``detect_near``), which keeps the whole-frame
+        # pass fast in a room full of boxes and sensor noise.
+        ratio_lo, ratio_hi = cls.shape.area_ratio_limit
+        low = max(low, 0.5 * ratio_lo * cls.expected_area_px)
+        high = min(high, 1.5 * ratio_hi * cls.expected_area_px)
+    keep = (area_full >= low) & (area_full <= high)
+    if cls.expected_area_px is not None:
+        # A region filling its box at the coarse scale is a box (a disc fills about 0.8);
+        # below 6 coarse pixels a side a disc is a square too.
+        w_px, h_px = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
+        boxy = stats[:, cv2.CC_STAT_AREA] > _COARSE_BOX_FILL * w_px * h_px
+        keep &= ~(boxy & (np.minimum(w_px, h_px) >= 6))
     stats = stats[keep]
     order = np.argsort(-stats[:, cv2.CC_STAT_AREA], kind="stable")[:limit]
     return [stats[i] for i in order]
@@ -210,27 +224,47 @@ def _refine(
     cls: ColourClass,
     *,
     kernel: np.ndarray | None,
+    split_poor: bool = False,
 ) -> Blob | None:
-    """Re-threshold one window at full resolution; return its object or most marker-like blob."""
+    """Re-threshold one window at full resolution; return its object or most marker-like blob.
+
+    A marker window holding a region too big for a marker (or, with ``split_poor``, only poor
+    ones: a search around a track's prediction) is split by hue (``hue_peaks``).
+    """
     x0, y0, x1, y1 = window
     hsv = cv2.cvtColor(frame_bgr[y0:y1, x0:x1], cv2.COLOR_BGR2HSV)
-    mask, stats, centroids = _components(hsv, cls.colour, kernel=kernel)
+    labels, stats, centroids = components(hsv, cls.colour, kernel=kernel)
     if len(stats) <= 1:
         return None
     quality = 1.0
     if cls.expected_area_px is None or cls.shape is None:
         j = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     else:
-        j, quality, key = _best_marker_component(stats, cls, size=mask.shape)
+        j, quality, key = best_marker_component(
+            stats, expected_area_px=cls.expected_area_px, limits=cls.shape, size=labels.shape
+        )
         merged = stats[1:, cv2.CC_STAT_AREA] > cls.shape.area_ratio_ok[1] * cls.expected_area_px
-        if quality < _SPLIT_BELOW_QUALITY or merged.any():
-            for sub in _hue_peaks(hsv[:, :, 0][mask > 0], cls.colour):
-                _, sub_stats, sub_centroids = _components(hsv, sub, kernel=kernel)
-                k, q, sub_key = _best_marker_component(sub_stats, cls, size=mask.shape)
+        if (split_poor and quality < _SPLIT_BELOW_QUALITY) or merged.any():
+            for sub in hue_peaks(hsv[:, :, 0][labels > 0], cls.colour):
+                sub_labels, sub_stats, sub_centroids = components(hsv, sub, kernel=kernel)
+                k, q, sub_key = best_marker_component(
+                    sub_stats,
+                    expected_area_px=cls.expected_area_px,
+                    limits=cls.shape,
+                    size=labels.shape,
+                )
                 if sub_key > key:
-                    stats, centroids, j, quality, key = sub_stats, sub_centroids, k, q, sub_key
+                    labels, stats, centroids, j, quality, key = (
+                        sub_labels,
+                        sub_stats,
+                        sub_centroids,
+                        k,
+                        q,
+                        sub_key,
+                    )
         if quality <= 0.0:
             return None
+        centroids[j] = core_centroid(hsv, labels, stats[j], label=j, fallback=centroids[j])
     area = float(stats[j, cv2.CC_STAT_AREA])
     if not cls.min_area_px <= area <= cls.max_area_px:
         return None
@@ -243,77 +277,6 @@ def _refine(
         height_px=height,
         quality=quality,
     )
-
-
-def _components(
-    hsv: np.ndarray, colour: ColourRange, *, kernel: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return the (opened) mask of ``colour``, its components' stats and centroids."""
-    mask = threshold(hsv, colour)
-    if kernel is not None:
-        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
-    _, _, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    return mask, stats, centroids
-
-
-def _hue_peaks(hues: np.ndarray, colour: ColourRange) -> list[ColourRange]:
-    """Return narrow sub-ranges around the two main hues of a region that matched ``colour``.
-
-    A marker touching a box of another shade of its hue makes one region of two hues; each
-    peak's narrow band may then hold the marker alone. Saturation and value stay as they were.
-    """
-    width = (colour.h_hi - colour.h_lo) % 180
-    if width < 2 * _SPLIT_HALF_WIDTH or len(hues) == 0:
-        return []
-    offsets = (hues.astype(np.int32) - colour.h_lo) % 180
-    counts = np.convolve(np.bincount(offsets, minlength=width + 1), np.ones(3), mode="same")
-    first = int(np.argmax(counts))
-    counts[max(0, first - _SPLIT_HALF_WIDTH) : first + _SPLIT_HALF_WIDTH + 1] = 0
-    peaks = [first] + ([int(np.argmax(counts))] if counts.max() > 0 else [])
-    return [
-        ColourRange(
-            h_lo=(colour.h_lo + max(0, p - _SPLIT_HALF_WIDTH)) % 180,
-            h_hi=(colour.h_lo + min(width, p + _SPLIT_HALF_WIDTH)) % 180,
-            s_lo=colour.s_lo,
-            s_hi=colour.s_hi,
-            v_lo=colour.v_lo,
-            v_hi=colour.v_hi,
-        )
-        for p in peaks
-    ]
-
-
-def _best_marker_component(
-    stats: np.ndarray, cls: ColourClass, *, size: tuple[int, ...]
-) -> tuple[int, float, float]:
-    """Return (label, quality, key) of the most marker-like component (quality 0: none is).
-
-    The key is the quality less a share for the component's distance from the window's centre.
-
-    A component touching the window's edge is cut by it (part of something larger, or a marker
-    half out of view, whose centroid would be off): it is never a marker. Of equally good
-    components the one nearest the window's centre (the coarse blob, or the prediction) wins.
-    """
-    best, best_quality, best_key = 0, 0.0, 0.0
-    if cls.expected_area_px is None or cls.shape is None:
-        return best, best_quality, best_key
-    h, w = size[0], size[1]
-    for j in range(1, len(stats)):
-        x, y, bw, bh = (int(stats[j, k]) for k in range(4))
-        if x == 0 or y == 0 or x + bw == w or y + bh == h:
-            continue
-        quality = marker_quality(
-            area_px=float(stats[j, cv2.CC_STAT_AREA]),
-            box_w_px=float(bw),
-            box_h_px=float(bh),
-            expected_area_px=cls.expected_area_px,
-            limits=cls.shape,
-        )
-        off = math.hypot((x + bw / 2) / w - 0.5, (y + bh / 2) / h - 0.5)
-        key = quality * (1.0 - 0.5 * off)
-        if key > best_key:
-            best, best_quality, best_key = j, quality, key
-    return best, best_quality, best_key
 
 
 def _dedupe(blobs: list[Blob]) -> list[Blob]:

@@ -16,8 +16,10 @@ from services.vision.body import BodyState
 from services.vision.config import MARKER_NAMES
 from services.vision.detect import Blob, Detector, detect_near
 
-# A candidate this good near the prediction needs no second look.
+# A candidate this good and this near the prediction needs no second look (a good one farther
+# off may be something beside the marker, with the marker merged into a box nearby).
 _GOOD_QUALITY = 0.5
+_EXPECTED_PX = 6.0
 
 
 def search_near_tracks(
@@ -47,7 +49,10 @@ def search_near_tracks(
         u = track.u_px + track.du_px_s * dt_secs
         v = track.v_px + track.dv_px_s * dt_secs
         near = [b for b in blobs.get(name, []) if math.hypot(b.u_px - u, b.v_px - v) <= radius_px]
-        if any(b.quality >= _GOOD_QUALITY for b in near):
+        if any(
+            b.quality >= _GOOD_QUALITY and math.hypot(b.u_px - u, b.v_px - v) <= _EXPECTED_PX
+            for b in near
+        ):
             continue
         found = detect_near(frame_bgr, detector, name, uv_px=(u, v), radius_px=radius_px)
         if found is not None and all(

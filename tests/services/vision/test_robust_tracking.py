@@ -59,7 +59,7 @@ def test_a_lost_track_searches_the_whole_frame_and_restarts_on_the_body() -> Non
 def test_a_poor_blob_near_the_prediction_loses_to_a_good_one_elsewhere() -> None:
     state = settled()
     near, good = (503.0, 171.0), (380.0, 170.0)
-    choice = select_blob(state, "wrist", [blob(near, 0.1), blob(good)], cfg=CFG)
+    choice = select_blob(state, "wrist", [blob(near, 0.4), blob(good)], cfg=CFG)
     assert choice is not None and choice.reacquired and choice.blob.u_px == good[0]
     choice = select_blob(state, "wrist", [blob(near, 0.8), blob(good)], cfg=CFG)
     assert choice is not None and not choice.reacquired and choice.blob.u_px == near[0]

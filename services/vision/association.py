@@ -1,0 +1,205 @@
+"""Which blob is which marker: confidence from shape and body, gating, re-acquisition.
+
+A blob's confidence is its shape quality (``shape``) times its body consistency (1 while its
+limb is within 20 % of the learnt length, falling towards 0 at the rejection ratios) and, for a
+tracked marker, how far beyond its 99 % gate it lies. A track with no blob near its prediction
+for ``reacquire_after_misses`` frames, or whose only nearby blob is a mediocre one, searches the
+whole frame and restarts on the best body-consistent blob.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from services.vision.body_state import PARENT, BodyState
+from services.vision.config import TrackerConfig
+from services.vision.detect import Blob
+from services.vision.tracking import Track, gate_distance
+
+# A limb within this share of its learnt length is fully consistent with the body.
+_LIMB_OK_SHARE = 0.2
+# Blobs this good (quality x consistency) are trusted; below _POOR one is never taken; between,
+# a blob near the prediction gives way to a good one elsewhere.
+_GOOD = 0.5
+_POOR = 0.3
+# A blob this near a track's prediction is never a surprise; confidence falls to its floor
+# over this many pixels beyond the track's 99 % gate.
+_SURPRISE_FREE_PX = 4.0
+_SURPRISE_SPAN_PX = 8.0
+# A limb's length over its parent limb's, for a person (used until the limb is learnt).
+_LIMB_PROPORTIONS = {"elbow": 1.5, "wrist": 0.85}
+# Where a child marker is sought from its parent before any limb is learnt, pixels.
+_SUPPORT_RANGE_PX = (15.0, 170.0)
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The blob associated with a marker this frame, how much to trust it, and how it was found."""
+
+    blob: Blob
+    confidence: float
+    # Found by a whole-frame search instead of near the track's prediction: a new track.
+    reacquired: bool
+
+
+def choose_blob(
+    state: BodyState, name: str, candidates: list[Blob], *, cfg: TrackerConfig
+) -> Blob | None:
+    """Return the blob to associate with marker ``name``, or None (``select_blob``'s blob)."""
+    choice = select_blob(state, name, candidates, cfg=cfg)
+    return choice.blob if choice is not None else None
+
+
+def select_blob(
+    state: BodyState,
+    name: str,
+    candidates: list[Blob],
+    *,
+    cfg: TrackerConfig,
+    others: Mapping[str, list[Blob]] | None = None,
+) -> Choice | None:
+    """Return the blob to associate with marker ``name`` and its confidence, or None.
+
+    An active track takes the gated blob nearest its prediction (Mahalanobis), good blobs
+    before poor ones. With none near it (for ``reacquire_after_misses`` frames), or only a
+    poor one while a good one is elsewhere, it re-acquires: the best blob of the whole frame.
+    A marker without a track takes the best blob near its parent (for the neck: the one with
+    head and shoulder blobs around it, from ``others``). Blobs that break the body never count.
+    """
+    scored = [
+        (b, b.quality * body_consistency(state, name, (b.u_px, b.v_px), cfg=cfg))
+        for b in candidates
+    ]
+    # A blob this poor is not taken at all: coasting on is better than following it.
+    plausible = [(b, score) for b, score in scored if score >= _POOR]
+    if not plausible:
+        return None
+    track = state.tracks.get(name)
+    best = _best_anywhere(state, name, plausible, others=others or {})
+    if track is None or not track.active:
+        return Choice(best[0], best[1], reacquired=False)
+    gated = [
+        (d2, b, score)
+        for b, score in plausible
+        if (d2 := gate_distance(track, (b.u_px, b.v_px), cfg)) is not None
+    ]
+    pool = [g for g in gated if g[2] >= _GOOD] or gated
+    if pool:
+        _, b, score = min(pool, key=lambda g: g[0])
+        if score >= _GOOD or best[1] < _GOOD or best[0] is b:
+            return Choice(b, score * _surprise(track, b, cfg), reacquired=False)
+    elif track.misses + 1 < cfg.reacquire_after_misses or best[1] < _GOOD:
+        return None
+    return Choice(best[0], best[1], reacquired=True)
+
+
+def _surprise(track: Track, blob: Blob, cfg: TrackerConfig) -> float:
+    """Return 1 for a blob where the track expected it, less the farther beyond its 99 % gate.
+
+    The wide ``min_gate_px`` lets a fast hand be followed, but a blob 15 px from where a settled
+    track predicted is as likely something else beside the marker: kept, not trusted.
+    """
+    d_px = math.hypot(blob.u_px - track.u_px, blob.v_px - track.v_px)
+    spread_px2 = track.p00 + cfg.measurement_sigma_px**2
+    expected_px = max(_SURPRISE_FREE_PX, math.sqrt(cfg.gate_chi2 * spread_px2))
+    return max(0.2, 1.0 - max(0.0, d_px - expected_px) / _SURPRISE_SPAN_PX)
+
+
+def _best_anywhere(
+    state: BodyState,
+    name: str,
+    plausible: list[tuple[Blob, float]],
+    *,
+    others: Mapping[str, list[Blob]],
+) -> tuple[Blob, float]:
+    """Return the most likely blob for ``name`` in the whole frame, with its score."""
+    parent = state.position(PARENT[name]) if name in PARENT else None
+    length = state.lengths_px.get(name)
+
+    def likelihood(item: tuple[Blob, float]) -> float:
+        b, score = item
+        if parent is None:
+            # The root: count the head and shoulder blobs that could hang from it.
+            lo, hi = _SUPPORT_RANGE_PX
+            support = sum(
+                lo <= math.hypot(o.u_px - b.u_px, o.v_px - b.v_px) <= hi
+                for child in ("head", "shoulder")
+                for o in others.get(child, [])
+            )
+            return score * (1.0 + support)
+        d = math.hypot(b.u_px - parent[0], b.v_px - parent[1])
+        expected = length if length is not None else _expected_from_proportions(state, name)
+        if expected is not None:
+            return score / (1.0 + abs(d - expected) / expected)
+        # Before the limb is learnt, nearness says little (a fragment of a box beside the
+        # arm is nearer than the hand): shape counts far more than distance.
+        return score**4 / (1.0 + d / 100.0)
+
+    return max(plausible, key=likelihood)
+
+
+def _expected_from_proportions(state: BodyState, name: str) -> float | None:
+    """Return a limb's likely length from its parent limb as seen now, pixels (or None).
+
+    Human proportions: the upper arm is about 1.5 times the neck-shoulder span, the forearm
+    about 0.85 times the upper arm. Used only until the limb's own length is learnt.
+    """
+    ratio = _LIMB_PROPORTIONS.get(name)
+    parent = PARENT.get(name)
+    grandparent = PARENT.get(parent or "")
+    if ratio is None or parent is None or grandparent is None:
+        return None
+    a, b = state.position(parent), state.position(grandparent)
+    if a is None or b is None:
+        return None
+    return ratio * max(1.0, math.hypot(a[0] - b[0], a[1] - b[1]))
+
+
+def fits_body(
+    state: BodyState, name: str, uv_px: tuple[float, float], *, cfg: TrackerConfig
+) -> bool:
+    """Return False when a marker at ``uv_px`` would break the learnt body."""
+    return body_consistency(state, name, uv_px, cfg=cfg) > 0.0
+
+
+def body_consistency(
+    state: BodyState, name: str, uv_px: tuple[float, float], *, cfg: TrackerConfig
+) -> float:
+    """Return how well a marker at ``uv_px`` fits the learnt body, 0 (breaks it) to 1.
+
+    The check uses the nearest joint up the chain that was measured this frame (a coasting
+    joint's prediction may have drifted): against the direct parent the limb must keep its
+    length within ``min_limb_ratio``..``max_limb_ratio`` (1 within 20 % of it); against a
+    farther joint the chain between them may fold but not stretch beyond ``max_limb_ratio`` of
+    its total length.
+    """
+    chain_px = 0.0
+    node = name
+    while node in PARENT:
+        length = state.lengths_px.get(node)
+        if length is None:
+            return 1.0
+        chain_px += length
+        anchor = state.tracks.get(PARENT[node])
+        if anchor is not None and anchor.active and anchor.measured:
+            d = math.hypot(uv_px[0] - anchor.u_px, uv_px[1] - anchor.v_px)
+            if node == name:
+                return _limb_score(d / length, cfg)
+            return 1.0 if d <= cfg.max_limb_ratio * chain_px else 0.0
+        node = PARENT[node]
+    return 1.0
+
+
+def _limb_score(ratio: float, cfg: TrackerConfig) -> float:
+    """Return 1 within 20 % of the learnt length, falling to 0.05 at the rejection ratios."""
+    lo, hi = cfg.min_limb_ratio, cfg.max_limb_ratio
+    if not lo <= ratio <= hi:
+        return 0.0
+    ok_lo, ok_hi = max(lo, 1.0 - _LIMB_OK_SHARE), min(hi, 1.0 + _LIMB_OK_SHARE)
+    if ratio < ok_lo:
+        return 0.05 + 0.95 * (ratio - lo) / (ok_lo - lo)
+    if ratio > ok_hi:
+        return 0.05 + 0.95 * (hi - ratio) / (hi - ok_hi)
+    return 1.0

@@ -1,0 +1,26 @@
+"""The body model's state: one track per marker along the chain, and the learnt limb lengths."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from services.vision.tracking import Track
+
+# Child -> parent along the body chain; the neck is the root.
+PARENT = {"head": "neck", "shoulder": "neck", "elbow": "shoulder", "wrist": "elbow"}
+ORDER = ("neck", "head", "shoulder", "elbow", "wrist")
+
+
+@dataclass
+class BodyState:
+    """Tracks of the five markers and the limb lengths learnt so far (child name -> pixels)."""
+
+    tracks: dict[str, Track] = field(default_factory=dict)
+    lengths_px: dict[str, float] = field(default_factory=dict)
+    samples_px: dict[str, list[float]] = field(default_factory=dict)
+    next_track_id: int = 0
+
+    def position(self, name: str) -> tuple[float, float] | None:
+        """Return a marker's current estimate, or None when it has no active track."""
+        track = self.tracks.get(name)
+        return (track.u_px, track.v_px) if track is not None and track.active else None

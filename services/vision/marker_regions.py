@@ -1,0 +1,118 @@
+"""A marker's region in a full-resolution window: components, the best-shaped one, hue split, core.
+
+The detector's fine pass (``detect._refine``) uses these on each window: label the colour's
+components, keep the most marker-like one (``shape``), split a region of two shades of one hue
+into narrow bands, and take the centroid of the region's core.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from services.vision.colour_masks import threshold
+from services.vision.config import ColourRange
+from services.vision.shape import ShapeLimits, marker_quality
+
+# Half-width of the narrow hue bands a merged region is split into, OpenCV hue units.
+SPLIT_HALF_WIDTH = 5
+# A marker's centroid is taken over pixels of at least this share of its median chroma.
+_CORE_CHROMA_SHARE = 0.6
+
+
+def components(
+    hsv: np.ndarray, colour: ColourRange, *, kernel: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return the labels of the (opened) mask of ``colour``, its components' stats, centroids."""
+    mask = threshold(hsv, colour)
+    if kernel is not None:
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
+    _, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    return labels, stats, centroids
+
+
+def core_centroid(
+    hsv: np.ndarray, labels: np.ndarray, box: np.ndarray, *, label: int, fallback: np.ndarray
+) -> np.ndarray:
+    """Return the centroid of the component's core, window pixels.
+
+    A marker's rim blends with its neighbours, and a blend with a greyish shirt stays in the
+    colour range longer than one with bright skin (saturation is a ratio), so the whole region's
+    centroid leans away from the hand (about 1 px under motion blur). Chroma (max - min of the
+    BGR channels, S x V) falls almost linearly along a blend towards any greyish neighbour:
+    pixels of at least ``_CORE_CHROMA_SHARE`` of the region's median chroma are its core, cut
+    about halfway through the blend on every side.
+    """
+    x, y, w, h = (int(box[k]) for k in range(4))
+    inside = labels[y : y + h, x : x + w] == label
+    patch = hsv[y : y + h, x : x + w].astype(np.float32)
+    chroma = patch[:, :, 1] * patch[:, :, 2]
+    core = inside & (chroma >= _CORE_CHROMA_SHARE * float(np.median(chroma[inside])))
+    m = cv2.moments(core.astype(np.uint8), binaryImage=True)
+    if m["m00"] < 0.3 * float(box[cv2.CC_STAT_AREA]):
+        return fallback
+    return np.array([m["m10"] / m["m00"] + x, m["m01"] / m["m00"] + y])
+
+
+def hue_peaks(hues: np.ndarray, colour: ColourRange) -> list[ColourRange]:
+    """Return narrow sub-ranges around the two main hues of a region that matched ``colour``.
+
+    A marker touching a box of another shade of its hue makes one region of two hues; each
+    peak's narrow band may then hold the marker alone. Saturation and value stay as they were.
+    """
+    width = (colour.h_hi - colour.h_lo) % 180
+    if width < 2 * SPLIT_HALF_WIDTH or len(hues) == 0:
+        return []
+    offsets = (hues.astype(np.int32) - colour.h_lo) % 180
+    counts = np.convolve(np.bincount(offsets, minlength=width + 1), np.ones(3), mode="same")
+    first = int(np.argmax(counts))
+    counts[max(0, first - SPLIT_HALF_WIDTH) : first + SPLIT_HALF_WIDTH + 1] = 0
+    peaks = [first] + ([int(np.argmax(counts))] if counts.max() > 0 else [])
+    return [
+        ColourRange(
+            h_lo=(colour.h_lo + max(0, p - SPLIT_HALF_WIDTH)) % 180,
+            h_hi=(colour.h_lo + min(width, p + SPLIT_HALF_WIDTH)) % 180,
+            s_lo=colour.s_lo,
+            s_hi=colour.s_hi,
+            v_lo=colour.v_lo,
+            v_hi=colour.v_hi,
+        )
+        for p in peaks
+    ]
+
+
+def best_marker_component(
+    stats: np.ndarray,
+    *,
+    expected_area_px: float,
+    limits: ShapeLimits,
+    size: tuple[int, ...],
+) -> tuple[int, float, float]:
+    """Return (label, quality, key) of the most marker-like component (quality 0: none is).
+
+    The key is the quality less a share for the component's distance from the window's centre.
+
+    A component touching the window's edge is cut by it (part of something larger, or a marker
+    half out of view, whose centroid would be off): it is never a marker. Of equally good
+    components the one nearest the window's centre (the coarse blob, or the prediction) wins.
+    """
+    best, best_quality, best_key = 0, 0.0, 0.0
+    h, w = size[0], size[1]
+    for j in range(1, len(stats)):
+        x, y, bw, bh = (int(stats[j, k]) for k in range(4))
+        if x == 0 or y == 0 or x + bw == w or y + bh == h:
+            continue
+        quality = marker_quality(
+            area_px=float(stats[j, cv2.CC_STAT_AREA]),
+            box_w_px=float(bw),
+            box_h_px=float(bh),
+            expected_area_px=expected_area_px,
+            limits=limits,
+        )
+        off = math.hypot((x + bw / 2) / w - 0.5, (y + bh / 2) / h - 0.5)
+        key = quality * (1.0 - 0.5 * off)
+        if key > best_key:
+            best, best_quality, best_key = j, quality, key
+    return best, best_quality, best_key
