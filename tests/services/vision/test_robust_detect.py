@@ -90,3 +90,16 @@ def test_calibration_learns_the_marker_size_and_narrows_ranges_against_the_backg
     assert load_marker_area(path) == pytest.approx(result.marker_area_px, abs=0.1)
     report = result.to_json()["report"]["wrist"]["background_px"]
     assert report["after"] <= report["before"]
+
+
+def test_a_ranges_file_sets_the_colours_and_the_marker_area(tmp_path) -> None:
+    import json
+
+    from services.vision.commands import _config
+
+    path = tmp_path / "ranges.json"
+    colour = {"h_lo": 100, "h_hi": 118, "s_lo": 140, "s_hi": 255, "v_lo": 60, "v_hi": 255}
+    path.write_text(json.dumps({"detector": {"markers": {"wrist": colour}, "marker_area_px": 180}}))
+    cfg = _config(path)
+    assert cfg.detector.marker_area_px == 180.0
+    assert cfg.detector.markers.wrist.s_lo == 140
