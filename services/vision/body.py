@@ -51,6 +51,8 @@ __all__ = [
 
 # How far an inferred elbow may be from the truth, pixels (a measurement sigma for the filter).
 _INFERRED_SIGMA_PX = 2.0
+# A re-acquired blob at least this confident, with its limb learnt, is tracked at once.
+_VOUCH_CONFIDENCE = 0.8
 
 
 def update_body(
@@ -78,6 +80,11 @@ def update_body(
             new = start_track(name, state.next_track_id, (chosen.u_px, chosen.v_px), cfg=cfg)
             new.area_px = chosen.area_px
             new.confidence = min(new.confidence, choice.confidence)
+            if choice.reacquired and _vouched(state, name, choice.confidence):
+                # Found again where the learnt body puts it (its limb's length from a parent
+                # seen this frame): as sure as a confirmed track, so no frame is lost to
+                # confirmation (a demonstration replayed in a loop jumps at every restart).
+                new.status, new.confidence = "tracked", choice.confidence
             state.tracks[name] = new
             state.next_track_id += 1
         else:
@@ -86,6 +93,13 @@ def update_body(
     if cfg.infer_occluded_elbow:
         _infer_elbow(state, cfg)
     _learn_lengths(state, cfg)
+
+
+def _vouched(state: BodyState, name: str, confidence: float) -> bool:
+    """Return True when the learnt body backs a re-acquired blob of this confidence."""
+    parent = state.tracks.get(PARENT.get(name, ""))
+    learnt = name in state.lengths_px
+    return learnt and parent is not None and parent.measured and confidence >= _VOUCH_CONFIDENCE
 
 
 def two_link_middle(

@@ -206,7 +206,7 @@ class TrackerConfig:
     tentative_confidence: float = 0.4
     # A coasting track with no blob near its prediction searches the whole frame after this
     # many frames (a track that followed the wrong blob or lost its marker re-acquires).
-    reacquire_after_misses: int = 2
+    reacquire_after_misses: int = 1
     # Velocity multiplied by this for each frame without a measurement: a hidden hand is more
     # likely to have slowed or turned than to go on in a straight line.
     coast_velocity_decay: float = 0.7

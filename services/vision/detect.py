@@ -26,7 +26,7 @@ from services.vision.marker_regions import (
     best_marker_component,
     components,
     core_centroid,
-    hue_peaks,
+    split_by_hue,
 )
 from services.vision.shape import ShapeLimits
 
@@ -108,12 +108,16 @@ class Detector:
         self.kernel = np.ones((k, k), np.uint8) if k >= 2 else None
 
 
-def detect(frame_bgr: np.ndarray, detector: Detector) -> dict[str, list[Blob]]:
+def detect(
+    frame_bgr: np.ndarray, detector: Detector, *, searching: frozenset[str] = frozenset()
+) -> dict[str, list[Blob]]:
     """Find the blobs of every configured colour, largest first.
 
     Args:
         frame_bgr: (h, w, 3) uint8 BGR frame.
         detector: prepared tables, from ``Detector(cfg.detector)``.
+        searching: markers without a track: their regions up to a few markers' size are
+            refined and split too (one merged with a box has no prediction to be sought at).
 
     Returns:
         colour name -> up to ``max_candidates`` blobs, full-resolution pixels.
@@ -134,7 +138,13 @@ def detect(frame_bgr: np.ndarray, detector: Detector) -> dict[str, list[Blob]]:
         for bit, cls in enumerate(classes):
             # OpenCV broadcasts a scalar second operand; its type stubs do not say so.
             mask = cv2.bitwise_and(labels, 1 << bit)  # type: ignore[call-overload]
-            boxes = _coarse_boxes(mask, cls, px_per_coarse=sx * sy, limit=cfg.max_candidates)
+            boxes = _coarse_boxes(
+                mask,
+                cls,
+                px_per_coarse=sx * sy,
+                limit=cfg.max_candidates,
+                merged=cls.name in searching,
+            )
             windows = [
                 _window(box, sx, sy, margin=cfg.refine_margin_px, size=(w, h)) for box in boxes
             ]
@@ -170,7 +180,7 @@ def detect_near(
 
 
 def _coarse_boxes(
-    mask: np.ndarray, cls: ColourClass, *, px_per_coarse: float, limit: int
+    mask: np.ndarray, cls: ColourClass, *, px_per_coarse: float, limit: int, merged: bool = False
 ) -> list[np.ndarray]:
     """Return the bounding boxes (x, y, w, h, area) of the largest plausible coarse blobs."""
     # Labelling only the box around the colour's pixels costs microseconds instead of a
@@ -193,7 +203,7 @@ def _coarse_boxes(
         # pass fast in a room full of boxes and sensor noise.
         ratio_lo, ratio_hi = cls.shape.area_ratio_limit
         low = max(low, 0.5 * ratio_lo * cls.expected_area_px)
-        high = min(high, 1.5 * ratio_hi * cls.expected_area_px)
+        high = min(high, (4.0 if merged else 1.5) * ratio_hi * cls.expected_area_px)
     keep = (area_full >= low) & (area_full <= high)
     if cls.expected_area_px is not None:
         # A region filling its box at the coarse scale is a box (a disc fills about 0.8);
@@ -245,23 +255,14 @@ def _refine(
         )
         merged = stats[1:, cv2.CC_STAT_AREA] > cls.shape.area_ratio_ok[1] * cls.expected_area_px
         if (split_poor and quality < _SPLIT_BELOW_QUALITY) or merged.any():
-            for sub in hue_peaks(hsv[:, :, 0][labels > 0], cls.colour):
-                sub_labels, sub_stats, sub_centroids = components(hsv, sub, kernel=kernel)
-                k, q, sub_key = best_marker_component(
-                    sub_stats,
-                    expected_area_px=cls.expected_area_px,
-                    limits=cls.shape,
-                    size=labels.shape,
-                )
-                if sub_key > key:
-                    labels, stats, centroids, j, quality, key = (
-                        sub_labels,
-                        sub_stats,
-                        sub_centroids,
-                        k,
-                        q,
-                        sub_key,
-                    )
+            labels, stats, centroids, j, quality = split_by_hue(
+                hsv,
+                (labels, stats, centroids, j, quality, key),
+                colour=cls.colour,
+                expected_area_px=cls.expected_area_px,
+                limits=cls.shape,
+                kernel=kernel,
+            )
         if quality <= 0.0:
             return None
         centroids[j] = core_centroid(hsv, labels, stats[j], label=j, fallback=centroids[j])

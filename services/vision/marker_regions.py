@@ -116,3 +116,39 @@ def best_marker_component(
         if key > best_key:
             best, best_quality, best_key = j, quality, key
     return best, best_quality, best_key
+
+
+# A window's labels, stats, centroids, best label, its quality and its key.
+Regions = tuple[np.ndarray, np.ndarray, np.ndarray, int, float, float]
+
+
+def split_by_hue(
+    hsv: np.ndarray,
+    best: Regions,
+    *,
+    colour: ColourRange,
+    expected_area_px: float,
+    limits: ShapeLimits,
+    kernel: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float]:
+    """Return (labels, stats, centroids, label, quality) of the best component in any hue band.
+
+    ``best`` is the window's own (labels, stats, centroids, label, quality, key); a band's
+    component replaces it only when its key (quality, nearness to the centre) is higher.
+    """
+    labels, stats, centroids, j, quality, key = best
+    for sub in hue_peaks(hsv[:, :, 0][labels > 0], colour):
+        sub_labels, sub_stats, sub_centroids = components(hsv, sub, kernel=kernel)
+        k, q, sub_key = best_marker_component(
+            sub_stats, expected_area_px=expected_area_px, limits=limits, size=labels.shape
+        )
+        if sub_key > key:
+            labels, stats, centroids, j, quality, key = (
+                sub_labels,
+                sub_stats,
+                sub_centroids,
+                k,
+                q,
+                sub_key,
+            )
+    return labels, stats, centroids, j, quality

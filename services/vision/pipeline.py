@@ -82,12 +82,17 @@ def process_frame(
     blobs = search_near_tracks(
         image,
         state.body,
-        detect(image, state.detector),
+        detect(image, state.detector, searching=_searching(state)),
         detector=state.detector,
         dt_secs=dt,
         radius_px=cfg.detector.near_search_px,
     )
     return process_blobs(blobs, state, cfg, stamp=(seq, t, dt), size=size)
+
+
+def _searching(state: PipelineState) -> frozenset[str]:
+    """Return the markers with no active track (their first sighting may be merged)."""
+    return frozenset(n for n in MARKER_NAMES if state.body.position(n) is None)
 
 
 def process_blobs(
