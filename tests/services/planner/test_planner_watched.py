@@ -103,6 +103,16 @@ def test_a_watched_door_opening_is_learnt_from_percepts(planner_service, client)
                 visible=visible,
             )
             objects_pub.put(encode(Objects(t=t, seq=i, objects=[obj])))
+            if i == 0:
+                # The first snapshots may go out before the router knows this client's
+                # subscriber: the first frame is sent again (same stamp) until one comes back.
+                for _ in range(10):
+                    try:
+                        got.get(timeout=1.0)
+                        break
+                    except queue.Empty:
+                        objects_pub.put(encode(Objects(t=t, seq=i, objects=[obj])))
+                continue
             # Each frame waits for its snapshot, as a camera's rate would allow.
             while got.get(timeout=5)["t"] < t:
                 pass
