@@ -4,10 +4,10 @@ A door's arc is in the world (odometry frame): before the pull the hinge is assu
 ``door_width_m`` (the machine's parameter) from the handle, to the configured side, in the
 door's plane taken as across the robot's heading, and the door opens towards the robot; on the
 way it is refitted to where the handle is seen (``door_arc.py``), and each step turns the
-hand on about the hinge as now estimated. The handle comes nearer as it
-swings, nearer than the arm can fold, so the base backs away whenever the next point is too
-near, while the arm keeps the hand where it is (re-solved as the base moves): the door is
-pulled by the arm and walked open by the base.
+hand on about the hinge as now estimated. The handle comes nearer as it swings, nearer than the
+arm can fold, so the base backs away whenever the next point is too near, while the arm keeps
+the hand where it is (re-solved as the base moves): the door is pulled by the arm and walked
+open by the base.
 """
 
 from __future__ import annotations
@@ -33,18 +33,20 @@ log = logging.getLogger(__name__)
 def carry(m: Motor, action: Action) -> bool:
     """Pull a door open along its arc (a handle), else follow a short path towards the robot."""
     # The object is in the hand: where the hand is (FK) is known better than where it is seen.
-    hand = m.body.hand() or object_at(m, action.object)
+    fk = m.body.hand()
+    hand = fk or object_at(m, action.object)
     if hand is None:
         return False
     params = m.params.get(action.object, {})
     if "door_width_m" in params:
-        return pull_door(m, action, width_m=params["door_width_m"])
+        # The door's arc starts from the hand itself: without FK there is no pull.
+        return fk is not None and pull_door(m, action, fk, width_m=params["door_width_m"])
     return follow(
         m, action, [(hand[0] - 0.03 * k, hand[1], hand[2] + 0.02 * k) for k in range(1, 6)]
     )
 
 
-def pull_door(m: Motor, action: Action, *, width_m: float) -> bool:
+def pull_door(m: Motor, action: Action, hand_arm_m: Vec3, *, width_m: float) -> bool:
     """Pull the held handle about the door's hinge, refitting the hinge to where it is seen.
 
     Each step turns the hand by an equal share of the opening, from where the hand was sent
@@ -52,13 +54,12 @@ def pull_door(m: Motor, action: Action, *, width_m: float) -> bool:
     seen: a handle that slipped out of the hand stays behind, and a hand that waited for it
     would never show the slip.
     """
-    start = _door_start(m, action, width_m=width_m)
+    start = _door_start(m, action, hand_arm_m, width_m=width_m)
     if start is None:
         return False
     hand_m, prior_xy_m, step_rad = start
     sense = opening_sense(m.cfg.hinge_side)
     hinge_xy_m, seen_xy_m = prior_xy_m, [hand_m[:2]]
-    held = _held_facts(action)
     for _ in range(m.cfg.carry_points):
         hinge_xy_m = fit_hinge_xy_m(
             seen_xy_m,
@@ -69,14 +70,9 @@ def pull_door(m: Motor, action: Action, *, width_m: float) -> bool:
         )
         angle_rad = angle_about(hinge_xy_m, hand_m[:2]) + sense * step_rad
         x, y = on_arc_xy_m(hinge_xy_m, width_m=width_m, angle_rad=angle_rad)
-        if not _step_to(m, (x, y, hand_m[2]), hand_m):
+        if not _step(m, action, (x, y, hand_m[2]), previous=hand_m):
             return False
         hand_m = (x, y, hand_m[2])
-        m.commanded()
-        seen = m.body.snapshot(newer_than=m.mark, timeout_secs=1.0)
-        if seen is not None and held and _slipped(m, seen, name=action.object, held=held):
-            log.info("carry: %s not held any more: %s", action.object, dict(seen.state))
-            return False
         # Only what was seen: the point sent lies on the estimated arc and would confirm it.
         handle = _handle_seen_xy_m(m, action.object, near=hand_m)
         if handle is not None:
@@ -90,11 +86,11 @@ def pull_door(m: Motor, action: Action, *, width_m: float) -> bool:
 
 
 def _door_start(
-    m: Motor, action: Action, *, width_m: float
+    m: Motor, action: Action, hand_arm_m: Vec3, *, width_m: float
 ) -> tuple[Vec3, tuple[float, float], float] | None:
     """Where the hand is (odometry frame), the hinge assumed, and the angle of each step."""
     seen = m.body.snapshot(newer_than=m.body.now() - m.cfg.stale_secs, timeout_secs=0.5)
-    hand_m = _world_of(m, m.body.hand())
+    hand_m = m.body.to_world(hand_arm_m)
     heading_rad = _heading_rad(m)
     if seen is None or hand_m is None or heading_rad is None:
         return None
@@ -108,14 +104,6 @@ def _door_start(
     )
     to_rad = max(opened_rad, m.cfg.carry_angle_rad)
     return hand_m, prior_xy_m, (to_rad - opened_rad) / m.cfg.carry_points
-
-
-def _held_facts(action: Action) -> frozenset[str]:
-    return frozenset(f for f in action.pre if f.startswith(f"{action.object}.held"))
-
-
-def _world_of(m: Motor, p: Vec3 | None) -> Vec3 | None:
-    return None if p is None else m.body.to_world(p)
 
 
 def _heading_rad(m: Motor) -> float | None:
@@ -142,13 +130,23 @@ def _handle_seen_xy_m(m: Motor, name: str, *, near: Vec3) -> tuple[float, float]
     return (p[0], p[1])
 
 
-def _step_to(m: Motor, point: Vec3, previous: Vec3) -> bool:
-    """Take the hand to ``point`` (odometry frame), backing the base away first if need be."""
+def _step(m: Motor, action: Action, point: Vec3, *, previous: Vec3) -> bool:
+    """One step of a carry: the hand to ``point`` (odometry frame) from ``previous``.
+
+    The base backs away first if need be. False when the hand cannot get there, or when the
+    fresh snapshot after it says the held object slipped out of the hand (no use pulling on).
+    """
     if not _within_reach(m, point, hold_world=previous):
         log.info("carry: %s out of the arm's room even after backing away", point)
         return False
     if not _hand_to(m, point):
         log.info("carry: the hand cannot reach %s", point)
+        return False
+    m.commanded()
+    held = frozenset(f for f in action.pre if f.startswith(f"{action.object}.held"))
+    seen = m.body.snapshot(newer_than=m.mark, timeout_secs=1.0)
+    if seen is not None and held and _slipped(m, seen, name=action.object, held=held):
+        log.info("carry: %s not held any more: %s", action.object, dict(seen.state))
         return False
     return True
 
@@ -160,17 +158,11 @@ def follow(m: Motor, action: Action, path_arm_m: Sequence[Vec3]) -> bool:
     previous = None if hand is None else m.body.to_world(hand)
     if previous is None or any(p is None for p in world):
         return False
-    held = _held_facts(action)
     for point in world:
         assert point is not None
-        if not _step_to(m, point, previous):
+        if not _step(m, action, point, previous=previous):
             return False
         previous = point
-        m.commanded()
-        seen = m.body.snapshot(newer_than=m.mark, timeout_secs=1.0)
-        if seen is not None and held and _slipped(m, seen, name=action.object, held=held):
-            log.info("carry: %s not held any more: %s", action.object, dict(seen.state))
-            return False  # it slipped out of the hand: no use pulling on
     return m.until(action.adds, action.schema.watchdog_secs)
 
 

@@ -9,6 +9,7 @@ while performing (the hand is the gripper, the base the arm's base). What differ
 from __future__ import annotations
 
 import ast
+import itertools
 import math
 import tomllib
 from collections import deque
@@ -250,11 +251,12 @@ class StateGenerator:
         return min(math.dist(origin, p), math.dist(first, p))
 
     def _at_hand_lately(self, name: str, p: Vec3, hand_m: Vec3 | None) -> bool:
-        contact = self.rules.params.get("contact_m", 0.0)
-        if hand_m is not None and math.dist(p, hand_m) <= contact:
+        apart_m = _dist(p, hand_m)
+        if apart_m is not None and apart_m <= self.rules.params.get("contact_m", 0.0):
             return True
         window = int(self.rules.params.get("window", 3))
-        return any(s.get(f"{name}.at_hand") is True for s in list(self.history)[-window:])
+        recent = itertools.islice(reversed(self.history), window)
+        return any(s.get(f"{name}.at_hand") is True for s in recent)
 
     def _in_hand(self, name: str, seen_m: Vec3 | None, reading: Reading) -> bool:
         """Whether ``name`` is to be taken where the hand is rather than where it is seen.
