@@ -1,4 +1,9 @@
-"""``imitate library eval``: classification metrics on a trajectory data set, with the real code."""
+"""``imitate library eval`` and ``report``: classification metrics on a trajectory data set.
+
+Both run the library's real code. ``--split`` keeps the part of a data set that tunes or reports
+(services/library/splits.py); ``report`` runs over several seeds with the 1-NN DTW baseline on the
+same folds.
+"""
 
 from __future__ import annotations
 
@@ -6,14 +11,17 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from shared.datasets import DATASETS, data_path
+
+if TYPE_CHECKING:
+    from services.library.samples import Sample
 
 
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``imitate library ...`` to the ``imitate`` parser."""
-    library = sub.add_parser("library", help="the movement library without Zenoh: eval")
+    library = sub.add_parser("library", help="the movement library without Zenoh: eval, report")
     cmds = library.add_subparsers(title="library commands", metavar="COMMAND", required=True)
     ev = cmds.add_parser(
         "eval",
@@ -31,27 +39,62 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     ev.add_argument("--seed", type=int, default=0, help="seed of every random choice (0)")
     ev.add_argument("--left-out", help="openset: comma-separated labels never learnt")
     ev.add_argument("--writers", help="comma-separated writers to keep (e.g. drop a pilot)")
+    _split_option(ev, default="all")
     ev.add_argument("--json", action="store_true", help="print one JSON object")
     ev.set_defaults(func=_eval)
+    rep = cmds.add_parser(
+        "report",
+        help="accuracy as mean, std and range over seeds, with 1-NN DTW on the same folds",
+        description="Run protocols over several seeds on the report part of DATA (--split; "
+        "services/library/README.md, 'Tuning and reporting data') and print each metric's mean, "
+        "standard deviation and range over the seeds; the split protocol's folds also go to the "
+        "1-NN DTW baseline (dtaidistance, the bench extra) in the same run.",
+    )
+    rep.add_argument("data", help="a data set's name (e.g. chartraj_half) or a JSON-lines file")
+    rep.add_argument(
+        "--protocols", default="split", help="comma-separated: split, online, openset (split)"
+    )
+    rep.add_argument("--seeds", default="0-4", help="e.g. 0-4 or 0,3,7 (0-4)")
+    rep.add_argument("--classes", help="comma-separated labels to keep (default all)")
+    rep.add_argument("--per-class", type=int, help="at most this many samples per label")
+    rep.add_argument("--left-out", help="openset: comma-separated labels never learnt")
+    _split_option(rep, default="report")
+    rep.add_argument("--no-baseline", action="store_true", help="do not run 1-NN DTW")
+    rep.add_argument("--json", action="store_true", help="print one JSON object")
+    rep.set_defaults(func=_report)
+
+
+def _split_option(parser: argparse.ArgumentParser, *, default: str) -> None:
+    parser.add_argument(
+        "--split",
+        choices=("tune", "report", "all"),
+        default=default,
+        help=f"the part of a data set: tune (chooses defaults), report, or all ({default})",
+    )
 
 
 def _split(text: str | None) -> list[str] | None:
     return None if text is None else [part.strip() for part in text.split(",") if part.strip()]
 
 
+def _load(args: argparse.Namespace) -> list[Sample]:
+    from services.library.evaluate import load_jsonl  # fast --help
+    from services.library.splits import part_of
+
+    path = Path(args.data)
+    named = not path.is_file() and args.data in DATASETS
+    samples = load_jsonl(data_path(args.data) if named else path)
+    samples = part_of(samples, args.data if named else None, args.split)
+    writers = _split(getattr(args, "writers", None))
+    return samples if writers is None else [s for s in samples if s.writer in writers]
+
+
 def _eval(args: argparse.Namespace) -> int:
-    from services.library.evaluate import evaluate, load_jsonl  # fast --help
+    from services.library.evaluate import evaluate  # fast --help
 
     try:
-        path = Path(args.data)
-        samples = load_jsonl(
-            path if path.is_file() or args.data not in DATASETS else data_path(args.data)
-        )
-        writers = _split(args.writers)
-        if writers is not None:
-            samples = [s for s in samples if s.writer in writers]
         result = evaluate(
-            samples,
+            _load(args),
             args.protocol,
             _split(args.classes),
             args.per_class,
@@ -66,6 +109,64 @@ def _eval(args: argparse.Namespace) -> int:
     else:
         _print_table(result)
     return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from services.library import baseline  # fast --help
+    from services.library.report import parse_seeds, report
+
+    try:
+        samples = _load(args)
+        use_baseline = not args.no_baseline and baseline.available()
+        result = report(
+            samples,
+            _split(args.protocols) or [],
+            parse_seeds(args.seeds),
+            classes=_split(args.classes),
+            per_class=args.per_class,
+            left_out=_split(args.left_out),
+            baseline=baseline.nearest_neighbour_on if use_baseline else None,
+        )
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"imitate library report: {exc}", file=sys.stderr)
+        return 1
+    result = {"data": args.data, "split": args.split, "part_samples": len(samples)} | result
+    if not args.no_baseline and not use_baseline:
+        result["baseline_error"] = "dtaidistance is not installed (the bench extra)"
+    if args.json:
+        print(json.dumps(result))
+    else:
+        _print_report(result)
+    return 0
+
+
+def _pct(stats: dict[str, float]) -> str:
+    return (
+        f"{100 * stats['mean']:.2f} ± {100 * stats['std']:.2f} % "
+        f"({100 * stats['min']:.2f}-{100 * stats['max']:.2f})"
+    )
+
+
+def _print_report(result: dict[str, Any]) -> None:
+    seeds = result["seeds"]
+    print(
+        f"{result['data']} ({result['split']} part, {result['part_samples']} samples), "
+        f"seeds {seeds[0]}..{seeds[-1]} ({len(seeds)}): mean ± std (min-max)"
+    )
+    for protocol, entry in result["protocols"].items():
+        print(f"{protocol}: {entry['runs'][0].get('folds', 'seeded order')}")
+        for key in ("accuracy", "closed_set_accuracy", "false_reject_rate"):
+            print(f"  {key:<24} {_pct(entry[key])}")
+        for key in ("novel_detection_rate", "novel_first_rate"):
+            if key in entry:
+                print(f"  {key:<24} {_pct(entry[key])}")
+        if "auroc" in entry:
+            print(f"  {'auroc':<24} {entry['auroc']['mean']:.4f} ± {entry['auroc']['std']:.4f}")
+        if "baseline" in entry:
+            base = entry["baseline"]
+            print(f"  {base['name']}, same folds: accuracy {_pct(base['accuracy'])}")
+    if "baseline_error" in result:
+        print(f"baseline not run: {result['baseline_error']}")
 
 
 def _print_table(result: dict[str, Any]) -> None:

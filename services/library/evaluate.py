@@ -15,11 +15,9 @@ Samples flagged ``pilot`` (the $1 logs' s01) are left out, as the data's protoco
 
 from __future__ import annotations
 
-import json
 import time
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, replace
-from pathlib import Path
+from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -27,100 +25,26 @@ from numpy.typing import NDArray
 
 from services.library.config import LibraryConfig
 from services.library.library import ClassifyResult, Library
-from shared.datasets import open_text
+from services.library.samples import Sample, folds, load_jsonl, select
+
+# Sample, load_jsonl, select and folds were defined here first; callers still import them here.
+__all__ = [
+    "DEFAULT_LEFT_OUT",
+    "PROTOCOLS",
+    "Sample",
+    "auroc",
+    "detection_at_frr",
+    "evaluate",
+    "evaluate_on",
+    "folds",
+    "load_jsonl",
+    "select",
+]
 
 PROTOCOLS = ("split", "online", "openset")
 # Left out by default in the open-set protocol when all of them are present (the $1 gestures
 # that the data README's numbers leave out).
 DEFAULT_LEFT_OUT = ("caret", "left_sq_bracket", "question_mark", "rectangle")
-_K_FOLDS = 5
-
-
-@dataclass(frozen=True)
-class Sample:
-    """One labelled trajectory of a data set (the JSON-lines format of docs/architecture.md §5.2).
-
-    Attributes:
-        label: class.
-        points: (n, 2) or (n, 3) positions.
-        writer: who drew it, or None.
-        split: "train", "test" or None.
-        pilot: a pilot recording, left out of the protocols.
-    """
-
-    label: str
-    points: NDArray[np.float64]
-    writer: str | None = None
-    split: str | None = None
-    pilot: bool = False
-
-
-def load_jsonl(path: str | Path) -> list[Sample]:
-    """Read a JSON-lines trajectory file, plain or xz-compressed (``.xz``); skip blank lines.
-
-    Raises:
-        ValueError: a line is not a sample, with its line number.
-    """
-    out = []
-    with open_text(Path(path)) as fh:
-        for number, line in enumerate(fh, start=1):
-            if not line.strip():
-                continue
-            try:
-                row = json.loads(line)
-                pts = np.asarray(row["points"], dtype=np.float64)
-                if pts.ndim != 2 or pts.shape[1] not in (2, 3) or len(pts) == 0:
-                    raise ValueError(f"points must be [[x, y] or [x, y, z], ...], got {pts.shape}")
-                out.append(
-                    Sample(
-                        str(row["label"]),
-                        pts,
-                        row.get("writer"),
-                        row.get("split"),
-                        bool(row.get("pilot", False)),
-                    )
-                )
-            except (KeyError, TypeError, ValueError) as exc:
-                raise ValueError(f"{path}:{number}: not a trajectory sample: {exc}") from exc
-    return out
-
-
-def select(
-    samples: Iterable[Sample],
-    *,
-    classes: Sequence[str] | None = None,
-    per_class: int | None = None,
-    seed: int = 0,
-) -> list[Sample]:
-    """Keep non-pilot samples of some classes, at most ``per_class`` each (seeded choice)."""
-    pool = [s for s in samples if not s.pilot and (classes is None or s.label in classes)]
-    if per_class is None:
-        return pool
-    rng = np.random.default_rng(seed)
-    keep: list[int] = []
-    labels = np.array([s.label for s in pool], dtype=object)
-    for label in sorted(set(labels.tolist())):
-        idx = np.flatnonzero(labels == label)
-        keep.extend(rng.permutation(idx)[:per_class].tolist())
-    return [pool[i] for i in sorted(keep)]
-
-
-def folds(samples: Sequence[Sample], *, seed: int = 0) -> tuple[str, NDArray[np.intp]]:
-    """Fold of each sample for the ``split`` protocol: (how, (n,) fold ids; -1 = train only)."""
-    if any(s.split for s in samples):
-        return "given split", np.array([1 if s.split == "test" else -1 for s in samples])
-    writers = sorted({s.writer for s in samples if s.writer is not None})
-    if len(writers) > 1:
-        ids = {w: k for k, w in enumerate(writers)}
-        by_writer = [-1 if s.writer is None else ids[s.writer] for s in samples]
-        return "leave one writer out", np.array(by_writer)
-    rng = np.random.default_rng(seed)
-    labels = np.array([s.label for s in samples], dtype=object)
-    fold = np.empty(len(samples), dtype=np.intp)
-    for label in sorted(set(labels.tolist())):
-        idx = rng.permutation(np.flatnonzero(labels == label))
-        fold[idx] = np.arange(len(idx)) % _K_FOLDS
-    return f"stratified {_K_FOLDS}-fold", fold
 
 
 def auroc(positive: Sequence[float], negative: Sequence[float]) -> float:
@@ -207,9 +131,13 @@ def _query(lib: Library, sample: Sample, tally: _Tally, *, known: bool) -> Class
 
 
 def _run_folds(
-    samples: Sequence[Sample], cfg: LibraryConfig, *, seed: int, left_out: set[str]
-) -> tuple[_Tally, str, list[int]]:
-    how, fold = folds(samples, seed=seed)
+    samples: Sequence[Sample],
+    fold: NDArray[np.intp],
+    cfg: LibraryConfig,
+    *,
+    seed: int,
+    left_out: set[str],
+) -> tuple[_Tally, list[int]]:
     tally, sizes = _Tally(), []
     rng = np.random.default_rng(seed)
     for f in sorted(set(fold.tolist()) - {-1}):
@@ -219,7 +147,7 @@ def _run_folds(
         sizes.append(len(lib))
         for i in np.flatnonzero(fold == f).tolist():
             _query(lib, samples[i], tally, known=samples[i].label not in left_out)
-    return tally, how, sizes
+    return tally, sizes
 
 
 def _online(samples: Sequence[Sample], cfg: LibraryConfig, *, seed: int) -> dict[str, Any]:
@@ -266,9 +194,35 @@ def evaluate(  # noqa: PLR0917 - the order of `imitate library eval`'s options
         (nearest template's label), false_reject_rate, ms_per_query, per_class (paper Table 2
         columns) and, for openset, novel_detection_rate and auroc.
     """
+    chosen = select(samples, classes=classes, per_class=per_class, seed=seed)
+    return evaluate_on(chosen, protocol, seed=seed, left_out=left_out, cfg=cfg)
+
+
+def evaluate_on(
+    chosen: Sequence[Sample],
+    protocol: str,
+    *,
+    seed: int,
+    fold: tuple[str, NDArray[np.intp]] | None = None,
+    left_out: Sequence[str] | None = None,
+    cfg: LibraryConfig | None = None,
+) -> dict[str, Any]:
+    """Measure classification on samples already chosen (:func:`evaluate` after ``select``).
+
+    Args:
+        chosen: the samples, in the order ``fold`` numbers them.
+        protocol: ``"split"``, ``"online"`` or ``"openset"``.
+        seed: seed of the learning order (and of the folds and left-out labels when not given).
+        fold: (how, fold id of each sample, -1 = train only) as :func:`folds` gives them; None
+            computes them with ``seed``. Given, so that a baseline can be run on the very same.
+        left_out: as :func:`evaluate`.
+        cfg: as :func:`evaluate`.
+
+    Returns:
+        As :func:`evaluate`.
+    """
     if protocol not in PROTOCOLS:
         raise ValueError(f"protocol must be one of {PROTOCOLS}, got {protocol!r}")
-    chosen = select(samples, classes=classes, per_class=per_class, seed=seed)
     if not chosen:
         raise ValueError("no samples left after choosing classes and per_class")
     lib_cfg = replace(cfg or LibraryConfig(), db_path=None)
@@ -278,7 +232,10 @@ def evaluate(  # noqa: PLR0917 - the order of `imitate library eval`'s options
         return head | _online(chosen, lib_cfg, seed=seed)
     gone = set(left_out) if left_out is not None else _default_left_out(labels, seed)
     gone = gone if protocol == "openset" else set()
-    tally, how, sizes = _run_folds(chosen, lib_cfg, seed=seed, left_out=gone)
+    how, ids = fold if fold is not None else folds(chosen, seed=seed)
+    if len(ids) != len(chosen):
+        raise ValueError(f"{len(ids)} fold ids for {len(chosen)} samples")
+    tally, sizes = _run_folds(chosen, ids, lib_cfg, seed=seed, left_out=gone)
     out = head | {"folds": how, "fold_count": len(sizes), "templates": float(np.mean(sizes))}
     out |= tally.report()
     return out | (_openset_metrics(tally, gone) if protocol == "openset" else {})
