@@ -6,6 +6,8 @@ every solver's answer is checked by our FK. Reported per solver: median time per
 from q = 0) and per path waypoint (warm-started from the previous waypoint), success rate,
 errors, path smoothness ``sum ||dq||^2`` and the smallest joint-limit margin; plus ratios
 ours / rtb. Anchor (measured elsewhere): rtb C++ ik_LM ~58 us per solve, ~20 us per waypoint.
+Ours and rtb run their repeats interleaved (shared/timing.py), each ratio is taken per repeat
+and reported as the median over repeats with its range; ikpy runs once, after them.
 
 Run: ``python -m services.schema.bench`` (``--quick`` for a short run), or ``imitate bench schema``.
 """
@@ -16,13 +18,13 @@ import json
 import math
 import sys
 import time
-import warnings
 from collections.abc import Callable, Sequence
 from functools import partial
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
+from services.schema.bench_anchors import Solver, ikpy_solver, rtb_solver
 from services.schema.config import IkConfig, PathConfig
 from services.schema.description import ArmDescription
 from services.schema.ik import solve_ik
@@ -34,11 +36,12 @@ from services.schema.path import (
     path_smoothness,
     track_path,
 )
-from services.schema.spatial import FloatArray, axis_angle_matrix, transform
+from services.schema.spatial import FloatArray
 from shared.datasets import data_path, open_text
+from shared.timing import Repeats, interleaved, ratio_over_repeats
 
 ANCHOR = {"rtb_ik_LM_us_per_solve": 58.0, "rtb_ik_LM_us_per_waypoint": 20.0}
-Solver = Callable[[FloatArray, FloatArray], FloatArray]
+T = TypeVar("T")
 
 
 def _letter(description: ArmDescription) -> tuple[str, FloatArray]:
@@ -52,81 +55,6 @@ def _letter(description: ArmDescription) -> tuple[str, FloatArray]:
 def _circle(count: int = 200) -> FloatArray:
     t = np.linspace(0.0, 2.0 * math.pi, count)
     return np.column_stack([np.full(count, 0.30), 0.08 * np.cos(t), 0.05 + 0.08 * np.sin(t)])
-
-
-def _rtb_solver(description: ArmDescription, tol_m: float) -> Solver | None:
-    try:
-        import roboticstoolbox as rtb
-        from spatialmath import SE3
-    except ImportError:
-        return None
-    links = [
-        rtb.RevoluteDH(
-            a=r.a_m,
-            alpha=r.alpha_rad,
-            d=r.d_m,
-            offset=r.theta_offset_rad,
-            qlim=[j.lower_rad, j.upper_rad],
-        )
-        for r, j in zip(description.dh_rows, description.joints, strict=True)
-    ]
-    # ik_LM on the ETS: DHRobot.ik_LM with a tool would apply the tool twice.
-    ets = rtb.DHRobot(links, tool=SE3(description.flange_from_tool)).ets()
-    mask = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
-    tol = 0.5 * tol_m * tol_m
-
-    def solve(target: FloatArray, q0: FloatArray) -> FloatArray:
-        goal = transform(np.eye(3), target)
-        return np.asarray(
-            ets.ik_LM(goal, q0=q0, mask=mask, tol=tol, joint_limits=True).q, dtype=float
-        )
-
-    return solve
-
-
-def _ikpy_solver(description: ArmDescription) -> Solver | None:
-    try:
-        from ikpy.chain import Chain
-        from ikpy.link import OriginLink, URDFLink
-    except ImportError:
-        return None
-    links: list[Any] = [OriginLink()]
-    for joint, link in zip(description.joints, description.links, strict=True):
-        origin = link.parent_from_joint @ transform(
-            axis_angle_matrix(link.axis, link.offset_rad), np.zeros(3)
-        )
-        links.append(
-            URDFLink(
-                joint.name,
-                origin[:3, 3],
-                _urdf_rpy(origin[:3, :3]),
-                rotation=np.asarray(link.axis),
-                bounds=(joint.lower_rad, joint.upper_rad),
-            )
-        )
-    tool = description.last_from_flange @ description.flange_from_tool
-    links.append(URDFLink("tool", tool[:3, 3], _urdf_rpy(tool[:3, :3]), joint_type="fixed"))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        chain = Chain(links, active_links_mask=[False] + [True] * description.n_joints + [False])
-
-    def solve(target: FloatArray, q0: FloatArray) -> FloatArray:
-        full = chain.inverse_kinematics(target_position=target, initial_position=[0.0, *q0, 0.0])
-        return np.asarray(full[1:-1], dtype=float)
-
-    return solve
-
-
-def _urdf_rpy(rotation: FloatArray) -> FloatArray:
-    """URDF rpy (R = Rz(y) Ry(p) Rx(r)) of a rotation."""
-    r = rotation
-    return np.array(
-        [
-            math.atan2(r[2, 1], r[2, 2]),
-            math.atan2(-r[2, 0], math.hypot(r[0, 0], r[1, 0])),
-            math.atan2(r[1, 0], r[0, 0]),
-        ]
-    )
 
 
 def _ours(description: ArmDescription, cfg: IkConfig) -> Solver:
@@ -151,17 +79,39 @@ def _score(
     }
 
 
-def _solves(
-    description: ArmDescription, solve: Solver, targets: FloatArray, *, tol_m: float
-) -> dict[str, float]:
-    times, joints = [], []
+SolvePass = Callable[[], tuple[FloatArray, list[float]]]
+
+
+def _solve_pass(description: ArmDescription, solve: Solver, targets: FloatArray) -> SolvePass:
+    """One repeat of cold solves: every target from q = 0; (joints, seconds of each solve)."""
     zero = np.zeros(description.n_joints)
-    for target in targets:
-        start = time.perf_counter()
-        joints.append(solve(target, zero))
-        times.append(time.perf_counter() - start)
-    score = _score(description, np.array(joints), targets, tol_m=tol_m)
-    return {"median_us_per_solve": 1e6 * float(np.median(times)), "solves": len(targets), **score}
+
+    def one_pass() -> tuple[FloatArray, list[float]]:
+        times, joints = [], []
+        for target in targets:
+            start = time.perf_counter()
+            joints.append(solve(target, zero))
+            times.append(time.perf_counter() - start)
+        return np.array(joints), times
+
+    return one_pass
+
+
+def _solves(
+    description: ArmDescription,
+    runs: Repeats[tuple[FloatArray, list[float]]],
+    targets: FloatArray,
+    *,
+    tol_m: float,
+) -> dict[str, float]:
+    medians = [float(np.median(times)) for _, times in runs.results]
+    score = _score(description, runs.results[-1][0], targets, tol_m=tol_m)
+    return {
+        "median_us_per_solve": 1e6 * float(np.median(medians)),
+        "solves": len(targets),
+        "repeats": len(medians),
+        **score,
+    }
 
 
 def _warm_loop(solve: Solver, path: FloatArray, n_joints: int) -> FloatArray:
@@ -174,21 +124,13 @@ def _warm_loop(solve: Solver, path: FloatArray, n_joints: int) -> FloatArray:
 
 
 def _tracking(
-    description: ArmDescription,
-    track: Callable[[], FloatArray],
-    path: FloatArray,
-    *,
-    tol_m: float,
-    repeats: int,
+    description: ArmDescription, runs: Repeats[FloatArray], path: FloatArray, *, tol_m: float
 ) -> dict[str, float]:
-    """Time ``track`` (one whole path) ``repeats`` times; median time per waypoint."""
-    elapsed = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        joints = track()
-        elapsed.append(time.perf_counter() - start)
+    """One tracker's repeats of a whole path: median time per waypoint, and its last answer."""
+    joints = runs.results[-1]
     return {
-        "us_per_waypoint": 1e6 * float(np.median(elapsed)) / len(path),
+        "us_per_waypoint": 1e6 * float(np.median(runs.secs)) / len(path),
+        "repeats": len(runs.secs),
         "smoothness_rad2": path_smoothness(joints),
         **_score(description, joints, path, tol_m=tol_m),
     }
@@ -209,54 +151,72 @@ def _trackers(
     return out
 
 
-def _ratio(ours: dict[str, Any], other: dict[str, Any] | None, key: str) -> float | None:
-    if other is None or not other.get(key):
-        return None
-    return float(ours[key]) / float(other[key])
+def _compared(loops: dict[str, Callable[[], T]], *, repeats: int) -> dict[str, Repeats[T]]:
+    """Ours and rtb interleaved repeat by repeat; ikpy, 1000x slower and in no ratio, once after."""
+    runs = interleaved({k: v for k, v in loops.items() if k != "ikpy"}, repeats=repeats)
+    if "ikpy" in loops:
+        runs |= interleaved({"ikpy": loops["ikpy"]}, repeats=1)
+    return runs
+
+
+def _ratio(ours: list[float], rtb: list[float]) -> tuple[float, list[float]]:
+    ratio = ratio_over_repeats(ours, rtb)
+    return ratio["median"], [ratio["min"], ratio["max"]]
 
 
 def run(*, quick: bool = False) -> dict[str, Any]:
-    """Measure ours, rtb ik_LM and ikpy side by side. Returns a JSON-ready dict."""
+    """Measure ours, rtb ik_LM and ikpy side by side. Returns a JSON-ready dict.
+
+    Ours and rtb run ``repeats`` times, interleaved (shared/timing.py); each ratio ours / rtb is
+    taken per repeat and given as the median over repeats (``ratios_ours_over_rtb``) and its
+    [min, max] (``ratio_ranges_ours_over_rtb``); None without rtb.
+    """
     description = load_description()
     tol = IkConfig().position_tolerance_m
     rng = np.random.default_rng(0)
     count = 200 if quick else 1000
+    repeats = 3 if quick else 7
     configurations = rng.uniform(description.lower_rad, description.upper_rad, (count, 5))
     targets, _ = fk_many(description, configurations)
     solvers = {
         "ours": _ours(description, IkConfig()),
-        "rtb_ik_LM": _rtb_solver(description, tol),
-        "ikpy": _ikpy_solver(description),
+        "rtb_ik_LM": rtb_solver(description, tol),
+        "ikpy": ikpy_solver(description),
     }
     letter_name, letter = _letter(description)
     paths = {"circle_200": _circle(), "letter": letter}
     out: dict[str, Any] = {"arm": description.name, "tolerance_m": tol, "anchor": ANCHOR}
     out["letter_source"] = letter_name
+    out["repeats"] = repeats
+    cold_targets = {name: targets[: count if name != "ikpy" else count // 5] for name in solvers}
+    cold = _compared(
+        {
+            name: _solve_pass(description, solve, cold_targets[name])
+            for name, solve in solvers.items()
+            if solve is not None
+        },
+        repeats=repeats,
+    )
     out["solve_from_zero"] = {
-        name: _solves(
-            description, solve, targets[: count if name != "ikpy" else count // 5], tol_m=tol
-        )
-        for name, solve in solvers.items()
-        if solve is not None
+        name: _solves(description, runs, cold_targets[name], tol_m=tol)
+        for name, runs in cold.items()
     }
+    ratios: dict[str, float | None] = {"per_solve": None}
+    ranges: dict[str, list[float] | None] = {"per_solve": None}
+    if "rtb_ik_LM" in cold:
+        per_pass = {k: [float(np.median(t)) for _, t in cold[k].results] for k in cold}
+        ratios["per_solve"], ranges["per_solve"] = _ratio(per_pass["ours"], per_pass["rtb_ik_LM"])
     for label, path in paths.items():
+        tracked = _compared(_trackers(description, solvers, path), repeats=repeats)
         out[label] = {
-            name: _tracking(
-                description,
-                track,
-                path,
-                tol_m=tol,
-                repeats=1 if name == "ikpy" else (3 if quick else 7),
-            )
-            for name, track in _trackers(description, solvers, path).items()
+            name: _tracking(description, runs, path, tol_m=tol) for name, runs in tracked.items()
         }
-    rtb_solve = out["solve_from_zero"].get("rtb_ik_LM")
-    ratios = {"per_solve": _ratio(out["solve_from_zero"]["ours"], rtb_solve, "median_us_per_solve")}
-    for label in paths:
-        ratios[f"per_waypoint_{label}"] = _ratio(
-            out[label]["ours"], out[label].get("rtb_ik_LM"), "us_per_waypoint"
-        )
+        key = f"per_waypoint_{label}"
+        ratios[key] = ranges[key] = None
+        if "rtb_ik_LM" in tracked:
+            ratios[key], ranges[key] = _ratio(tracked["ours"].secs, tracked["rtb_ik_LM"].secs)
     out["ratios_ours_over_rtb"] = ratios
+    out["ratio_ranges_ours_over_rtb"] = ranges
     return out
 
 
