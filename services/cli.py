@@ -18,6 +18,9 @@ import zenoh
 from services.checks_cli import add_check_commands
 from services.data_cli import add_data_commands
 from services.registry import available_services, has_module, service_main
+from services.security_cli import add_security_commands
+from shared.cli import add_login_args
+from shared.config import ConfigError
 from shared.rerun_log import RerunSink
 from shared.runtime import stop_on_signals
 from shared.session import DEFAULT_ROUTER
@@ -61,6 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_bench(sub)
     add_check_commands(sub, set(available_services()))
     add_data_commands(sub)
+    add_security_commands(sub)
     for name in ("robot", "library", "vision", "planner"):
         if has_module(name, "commands"):
             importlib.import_module(f"services.{name}.commands").add_commands(sub)
@@ -113,6 +117,16 @@ def _add_up(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="folder of the library's SQLite database (default ./imitate-data)",
     )
     up.add_argument("--arm", type=Path, help="arm description (project TOML or URDF)")
+    up.add_argument(
+        "--secure",
+        action="store_true",
+        help="authenticate every session and let only schema and planner command the robot",
+    )
+    up.add_argument(
+        "--security-dir",
+        type=Path,
+        help="folder of the passwords and certificates, made on first use (DATA_DIR/security)",
+    )
     up.add_argument("--services", help="comma-separated subset of services to start")
     up.add_argument("--duration-secs", type=float, help="stop after this long")
     up.set_defaults(func=_run_up)
@@ -130,6 +144,7 @@ def _run_up(args: argparse.Namespace) -> int:
         data_dir=args.data_dir,
         arm=args.arm,
         services=[s for s in (args.services or "").split(",") if s],
+        security_dir=(args.security_dir or args.data_dir / "security") if args.secure else None,
     )
 
     def ready(names: list[str]) -> None:
@@ -158,6 +173,7 @@ def _add_query(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help=f"router to query through (default {DEFAULT_ROUTER})",
     )
     query.add_argument("--timeout-secs", type=float, default=5.0, help="reply timeout (5 s)")
+    add_login_args(query)
     query.set_defaults(func=_run_query)
 
 
@@ -170,7 +186,12 @@ def _run_query(args: argparse.Namespace) -> int:
             args.payload,
             connect=args.connect or [DEFAULT_ROUTER],
             timeout_secs=args.timeout_secs,
+            credentials=args.credentials and Path(args.credentials),
+            tls_root_ca=args.tls_root_ca and Path(args.tls_root_ca),
         )
+    except ConfigError as exc:
+        print(f"imitate query: {exc}", file=sys.stderr)
+        return 1
     except ValueError as exc:
         print(f"imitate query: the payload is not JSON: {exc}", file=sys.stderr)
         return 1

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import zenoh
 
@@ -31,12 +32,16 @@ def query(
     *,
     connect: Sequence[str],
     timeout_secs: float = 5.0,
+    credentials: Path | None = None,
+    tls_root_ca: Path | None = None,
 ) -> QueryOutcome:
     """Send one query to ``key`` through the router at ``connect`` and collect every answer.
 
     Raises:
         ValueError: when ``payload`` is not JSON (checked before anything is sent).
-        zenoh.ZError: when no router answers at ``connect`` within ``timeout_secs``.
+        zenoh.ZError: when no router answers at ``connect`` within ``timeout_secs`` (or it
+            refuses the ``credentials``).
+        ConfigError: when the ``credentials`` file cannot be read.
     """
     body = b""
     if payload is not None:
@@ -44,7 +49,10 @@ def query(
         body = payload.encode()
     replies: list[str] = []
     errors: list[str] = []
-    with open_session(client_config(connect, timeout_secs=timeout_secs)) as session:
+    conf = client_config(
+        connect, timeout_secs=timeout_secs, credentials=credentials, tls_root_ca=tls_root_ca
+    )
+    with open_session(conf) as session:
         answers = session.get(
             key,
             payload=body,

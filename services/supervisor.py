@@ -27,7 +27,15 @@ import zenoh
 
 from services.registry import available_services, service_main
 from shared import keys, rerun_log
-from shared.session import DEFAULT_ROUTER, client_config, open_session, router_config
+from shared.security import SecurityFiles, endpoint_hosts, ensure_security, router_settings
+from shared.session import (
+    DEFAULT_ROUTER,
+    ZenohConfig,
+    client_config,
+    open_session,
+    router_config,
+)
+from shared.tls import make_certificates
 
 log = logging.getLogger("imitate.up")
 
@@ -69,6 +77,9 @@ class UpConfig:
     stable_secs: float = 30.0
     # How long services get to stop after SIGTERM before they are killed, seconds.
     stop_timeout_secs: float = 3.0
+    # Authentication and access rules (shared/security.py) kept in this folder, made on first
+    # use; None runs an open stack. `tls/` endpoints also get certificates from its tls/.
+    security_dir: Path | None = None
 
     def __post_init__(self) -> None:
         unknown = set(self.services) - set(available_services())
@@ -81,6 +92,11 @@ class UpConfig:
     def endpoints(self) -> list[str]:
         """Where the services connect: the joined routers, or the embedded router."""
         return list(self.connect or self.listen)
+
+    @property
+    def tls(self) -> bool:
+        """True when a link is a ``tls/`` endpoint, which needs the stack's certificates."""
+        return any(e.startswith("tls/") for e in self.endpoints)
 
 
 @dataclass
@@ -100,6 +116,10 @@ def child_argv(name: str, cfg: UpConfig, *, rerun_sink: str) -> list[str]:
     for endpoint in cfg.endpoints:
         argv += ["--connect", _loopback(endpoint)]
     argv += ["--rerun", rerun_sink, "--log-level", cfg.log_level]
+    if cfg.security_dir is not None:
+        argv += ["--credentials", str(SecurityFiles(cfg.security_dir).credentials(name))]
+        if cfg.tls:
+            argv += ["--tls-root-ca", str(SecurityFiles(cfg.security_dir).tls / "ca.pem")]
     if name == "robot":
         argv += ["--robot", cfg.robot]
     if name in ("library", "planner") and cfg.data_dir is not None:
@@ -238,6 +258,23 @@ class _ReadyWatch:
                 self._on_ready(sorted(self.alive))
 
 
+def _supervisor_config(cfg: UpConfig) -> ZenohConfig:
+    """The supervisor's session: the embedded router, or a client (``operator``) of the joined."""
+    if cfg.security_dir is None:
+        return client_config(cfg.connect) if cfg.connect else router_config(cfg.listen)
+    files = ensure_security(cfg.security_dir)
+    tls_dir = files.tls if cfg.tls else None
+    if tls_dir is not None and not (tls_dir / "router.pem").exists():
+        make_certificates(tls_dir, endpoint_hosts(cfg.endpoints))
+        log.info("made TLS certificates in %s", tls_dir)
+    if cfg.connect:
+        root_ca = None if tls_dir is None else tls_dir / "ca.pem"
+        return client_config(
+            cfg.connect, credentials=files.credentials("operator"), tls_root_ca=root_ca
+        )
+    return router_config(cfg.listen, security=router_settings(files.users, tls_dir=tls_dir))
+
+
 def run_up(
     cfg: UpConfig,
     *,
@@ -258,7 +295,7 @@ def run_up(
         sink = rerun_log.RerunSink("connect", rerun_log.serve(recording))
     elif sink.kind == "save" and Path(sink.target).suffix == ".rrd":
         sink = rerun_log.RerunSink("save", str(Path(sink.target).with_suffix("")))
-    zconf = client_config(cfg.connect) if cfg.connect else router_config(cfg.listen)
+    zconf = _supervisor_config(cfg)
     supervisor = Supervisor(cfg, rerun_sink=str(sink))
     watch = _ReadyWatch([c.name for c in supervisor.children], on_ready or (lambda _n: None))
     if not supervisor.children and on_ready is not None:

@@ -1,15 +1,17 @@
 """The flags every service shares, and the glue from flags to typed configuration.
 
-``--connect/-e``, ``--listen/-l``, ``--mode``, ``--config``, ``--multicast-scouting`` (and its
-explicit default ``--no-multicast-scouting``), ``--cfg KEY:VALUE``, ``--rerun``, ``--duration-secs``
-and ``--log-level``. Rerun's own ``script_add_args`` is not used: its ``--connect`` would clash with
-Zenoh's, and the robot laptop does not install rerun-sdk; ``--rerun`` takes the same sinks.
+``--connect/-e``, ``--listen/-l``, ``--mode``, ``--credentials``, ``--tls-root-ca``, ``--config``,
+``--multicast-scouting`` (and its explicit default ``--no-multicast-scouting``), ``--cfg
+KEY:VALUE``, ``--rerun``, ``--duration-secs`` and ``--log-level``. Rerun's own
+``script_add_args`` is not used: its ``--connect`` would clash with Zenoh's, and the robot laptop
+does not install rerun-sdk; ``--rerun`` takes the same sinks.
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import os
 from typing import TypeVar
 
 from shared.config import load_config, parse_overrides
@@ -17,6 +19,10 @@ from shared.rerun_log import RerunSink
 from shared.session import DEFAULT_ROUTER, ZenohConfig
 
 C = TypeVar("C")
+
+#: Environment variables that stand for ``--credentials`` and ``--tls-root-ca``.
+CREDENTIALS_ENV = "IMITATE_CREDENTIALS"
+TLS_ROOT_CA_ENV = "IMITATE_TLS_ROOT_CA"
 
 
 def add_common_args(parser: argparse.ArgumentParser) -> None:
@@ -52,6 +58,7 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
         default=-1.0,
         help="how long to wait for the router at start; negative waits for ever (default)",
     )
+    add_login_args(zenoh_group)
     conf = parser.add_argument_group("configuration")
     conf.add_argument("--config", metavar="FILE", help="TOML file of the service's settings")
     conf.add_argument(
@@ -73,6 +80,22 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
     conf.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
 
 
+def add_login_args(group: argparse._ActionsContainer) -> None:
+    """Add ``--credentials`` and ``--tls-root-ca``: how a session logs in to a secured router."""
+    group.add_argument(
+        "--credentials",
+        metavar="FILE",
+        default=os.environ.get(CREDENTIALS_ENV),
+        help=f"user:password file for a secured router (default ${CREDENTIALS_ENV})",
+    )
+    group.add_argument(
+        "--tls-root-ca",
+        metavar="FILE",
+        default=os.environ.get(TLS_ROOT_CA_ENV),
+        help=f"CA certificate that tls/ endpoints are checked against (default ${TLS_ROOT_CA_ENV})",
+    )
+
+
 def zenoh_config(args: argparse.Namespace) -> ZenohConfig:
     """Return the Zenoh configuration the shared flags ask for."""
     return ZenohConfig(
@@ -81,6 +104,8 @@ def zenoh_config(args: argparse.Namespace) -> ZenohConfig:
         listen=list(args.listen or []),
         multicast_scouting=args.multicast_scouting,
         connect_timeout_secs=args.connect_timeout_secs,
+        credentials=args.credentials,
+        tls_root_ca=args.tls_root_ca,
     )
 
 

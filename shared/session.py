@@ -8,11 +8,14 @@ given a bound, so a compose container may start before zenohd.
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Literal
 
 import zenoh
+
+from shared.security import Credentials, client_settings
 
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
 
@@ -36,6 +39,10 @@ class ZenohConfig:
     connect_timeout_secs: float = -1.0
     # Extra settings as JSON5 values, e.g. {"transport/shared_memory/enabled": "false"}.
     extra: dict[str, str] = field(default_factory=dict)
+    # A `user:password` file to log in with, for a router that authenticates (shared/security.py).
+    credentials: str | None = None
+    # The certificate authority that signed the router's certificate, for `tls/` endpoints.
+    tls_root_ca: str | None = None
 
     def __post_init__(self) -> None:
         if self.mode not in ("router", "peer", "client"):
@@ -60,7 +67,13 @@ def make_config(cfg: ZenohConfig) -> zenoh.Config:
     timeout_ms = -1 if cfg.connect_timeout_secs < 0 else int(cfg.connect_timeout_secs * 1000)
     if cfg.mode == "client" or cfg.connect:
         conf.insert_json5("connect/timeout_ms", json.dumps(timeout_ms))
-    for key, value in cfg.extra.items():
+    settings = dict(cfg.extra)
+    if cfg.credentials is not None:
+        root_ca = None if cfg.tls_root_ca is None else Path(cfg.tls_root_ca)
+        settings |= client_settings(Credentials.read(Path(cfg.credentials)), tls_root_ca=root_ca)
+    elif cfg.tls_root_ca is not None:
+        settings["transport/link/tls/root_ca_certificate"] = json.dumps(cfg.tls_root_ca)
+    for key, value in settings.items():
         conf.insert_json5(key, value)
     return conf
 
@@ -70,21 +83,44 @@ def open_session(cfg: ZenohConfig) -> zenoh.Session:
     return zenoh.open(make_config(cfg))
 
 
-def router_config(listen: Sequence[str], *, connect: Sequence[str] = ()) -> ZenohConfig:
+def router_config(
+    listen: Sequence[str],
+    *,
+    connect: Sequence[str] = (),
+    security: Mapping[str, str] | None = None,
+) -> ZenohConfig:
     """Return the configuration of an embedded router listening on ``listen``.
 
     A router with nothing to connect to (and multicast scouting off) has no peer to scout for,
-    so it skips Zenoh's scouting delay (500 ms by default) and is open at once.
+    so it skips Zenoh's scouting delay (500 ms by default) and is open at once. ``security``
+    is `shared.security.router_settings`: authentication and access rules.
     """
+    extra = {} if connect else {"scouting/delay": "0"}
     return ZenohConfig(
         mode="router",
         listen=list(listen),
         connect=list(connect),
         connect_timeout_secs=0,
-        extra={} if connect else {"scouting/delay": "0"},
+        extra=extra | dict(security or {}),
     )
 
 
-def client_config(connect: Sequence[str], *, timeout_secs: float = -1.0) -> ZenohConfig:
-    """Return the configuration of a client of the router(s) at ``connect``."""
-    return ZenohConfig(mode="client", connect=list(connect), connect_timeout_secs=timeout_secs)
+def client_config(
+    connect: Sequence[str],
+    *,
+    timeout_secs: float = -1.0,
+    credentials: Path | None = None,
+    tls_root_ca: Path | None = None,
+) -> ZenohConfig:
+    """Return the configuration of a client of the router(s) at ``connect``.
+
+    ``credentials`` is the `user:password` file of a secured stack; ``tls_root_ca`` the CA
+    certificate that ``tls/`` endpoints are checked against.
+    """
+    return ZenohConfig(
+        mode="client",
+        connect=list(connect),
+        connect_timeout_secs=timeout_secs,
+        credentials=None if credentials is None else str(credentials),
+        tls_root_ca=None if tls_root_ca is None else str(tls_root_ca),
+    )

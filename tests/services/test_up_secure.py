@@ -1,0 +1,122 @@
+"""`imitate up --secure` as a user runs it: one flag, files made on first use, rules enforced.
+
+The stack listens on a ``tls/`` endpoint, so the first run also makes the certificates; the
+robot (simulator) and the library are real processes that log in with their own passwords.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import signal
+import stat
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import zenoh
+
+from services.query import query
+from shared.codec import decode
+from shared.messages.robot import RobotState
+from shared.security import SecurityFiles
+from shared.session import client_config, open_session
+from tests.conftest import free_port
+
+REPO = Path(__file__).resolve().parents[2]
+LETTER = '{"points": [[0, 0], [0.1, 0.2], [0.2, 0], [0.3, 0.2]]}'
+pytestmark = pytest.mark.timeout(180)
+
+
+def _wait_for_line(lines: queue.Queue[str], needle: str, within_secs: float) -> None:
+    deadline = time.monotonic() + within_secs
+    while (left := deadline - time.monotonic()) > 0:
+        try:
+            if needle in lines.get(timeout=left):
+                return
+        except queue.Empty:
+            break
+    raise AssertionError(f"`{needle}` not printed within {within_secs} s")
+
+
+@pytest.fixture(scope="module")
+def secure_stack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, SecurityFiles]]:
+    data = tmp_path_factory.mktemp("secure") / "data"
+    endpoint = f"tls/localhost:{free_port()}"
+    command = [sys.executable, "-m", "services.cli", "up", "--secure", "--listen", endpoint]
+    command += ["--data-dir", str(data), "--services", "robot,library"]
+    process = subprocess.Popen(
+        command,
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
+    lines: queue.Queue[str] = queue.Queue()
+
+    def pump() -> None:
+        assert process.stdout is not None
+        for line in process.stdout:
+            lines.put(line)
+
+    threading.Thread(target=pump, daemon=True).start()
+    try:
+        _wait_for_line(lines, "ready:", within_secs=90)
+        yield endpoint, SecurityFiles(data / "security")
+    finally:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(15)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(10)
+
+
+def test_the_first_secure_run_makes_private_passwords_and_certificates(secure_stack):
+    _endpoint, files = secure_stack
+    for path in (files.users, files.credentials("planner"), files.tls / "router.key"):
+        assert stat.S_IMODE(path.stat().st_mode) == 0o600, path
+    assert (files.tls / "ca.pem").read_text().startswith("-----BEGIN CERTIFICATE-----")
+
+
+def test_a_session_without_the_stacks_password_is_refused(secure_stack):
+    endpoint, files = secure_stack
+    with pytest.raises(zenoh.ZError):
+        open_session(client_config([endpoint], timeout_secs=1, tls_root_ca=files.tls / "ca.pem"))
+
+
+def test_the_operator_classifies_but_only_the_planner_stops_the_robot(secure_stack):
+    endpoint, files = secure_stack
+    ca = files.tls / "ca.pem"
+
+    def ask(identity: str, key: str, payload: str | None = None) -> bool:
+        outcome = query(
+            key,
+            payload,
+            connect=[endpoint],
+            timeout_secs=3,
+            credentials=files.credentials(identity),
+            tls_root_ca=ca,
+        )
+        return outcome.ok
+
+    assert ask("operator", "library/classify", LETTER)
+    # Until the robot's link is open its commands answer "not connected yet": wait for it.
+    linked = threading.Event()
+    conf = client_config(
+        [endpoint], timeout_secs=5, credentials=files.credentials("operator"), tls_root_ca=ca
+    )
+    with open_session(conf) as session:
+        sub = session.declare_subscriber(
+            "robot/state",
+            lambda s: linked.set() if decode(s.payload.to_bytes(), RobotState).connected else None,
+        )
+        assert linked.wait(20), "the robot's link did not open"
+        sub.undeclare()
+    assert not ask("operator", "robot/cmd/stop")
+    assert ask("planner", "robot/cmd/stop")
