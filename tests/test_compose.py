@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import importlib
+import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -12,7 +14,10 @@ import yaml
 
 from services.cli import build_parser
 from services.registry import available_services
+from services.security_cli import ROUTER_MOUNT
 from shared import keys
+from shared.cli import CREDENTIALS_ENV
+from shared.security import SecurityFiles
 
 REPO = Path(__file__).resolve().parents[1]
 COMPOSE = yaml.safe_load((REPO / "docker-compose.yml").read_text())
@@ -59,6 +64,49 @@ def test_the_imitate_parser_knows_serve():
 def test_docker_compose_validates_the_file():
     result = subprocess.run(
         ["docker-compose", "-f", str(REPO / "docker-compose.yml"), "config", "--quiet"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+
+
+SECURE = yaml.safe_load((REPO / "docker-compose.secure.yml").read_text())
+
+
+def test_every_service_container_logs_in_with_its_own_password_in_the_secure_set_up():
+    for name in _serve_commands():
+        spec = SECURE["services"][name]
+        assert spec["secrets"] == [name]
+        assert spec["environment"][CREDENTIALS_ENV] == f"/run/secrets/{name}"
+        secret = SECURE["secrets"][name]["file"]
+        # The file `imitate security init deploy/security` makes for this identity.
+        assert Path(secret) == Path(".") / SecurityFiles(Path("deploy/security")).credentials(name)
+
+
+def test_the_secure_router_reads_the_rules_security_init_writes():
+    router = SECURE["services"]["router"]
+    assert router["command"] == ["--config", f"{ROUTER_MOUNT}/zenohd.json5"]
+    assert router["volumes"] == [f"./deploy/security:{ROUTER_MOUNT}:ro"]
+
+
+@pytest.mark.skipif(shutil.which("docker-compose") is None, reason="docker-compose not installed")
+def test_docker_compose_validates_the_secure_set_up(tmp_path):
+    for name in ("docker-compose.yml", "docker-compose.secure.yml"):
+        shutil.copy(REPO / name, tmp_path / name)
+    init = subprocess.run(
+        [sys.executable, "-m", "services.cli", "security", "init", "deploy/security"],
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert init.returncode == 0, init.stderr
+    result = subprocess.run(
+        ["docker-compose", "-f", "docker-compose.yml", "-f", "docker-compose.secure.yml"]
+        + ["config", "--quiet"],
+        cwd=tmp_path,
         capture_output=True,
         text=True,
         check=False,
