@@ -4,6 +4,10 @@ A recording is JSON lines, one publication a line: ``{"key", "t", "payload"}`` w
 receive time (Unix seconds) and ``payload`` the message as published (JSON). Replay publishes
 every line on its key again, keeping the original spacing (``speed`` scales it), so the schema,
 the library and any other subscriber see the demonstration as if it were live.
+
+Samples reach the file through a bounded inbox: a slow disk never holds Zenoh's thread, and when
+the inbox is full the sample offered is refused (the lines kept stay one unbroken run from the
+start, the gap starting where the writer fell behind) and counted in ``dropped``.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import msgspec
 import zenoh
 
 from shared import keys
+from shared.inbox import Inbox, Received, declare_into
 from shared.runtime import wait_for_match, wait_for_stop
 from shared.session import client_config, open_session
 
@@ -28,6 +33,10 @@ DEFAULT_KEYS = (keys.PERCEPT_ALL, keys.ROBOT_STATE, keys.LIBRARY_EVENTS)
 SKIPPED = "(not JSON, skipped)"
 #: How long replay waits for the subscribers of a key it starts publishing on, seconds.
 MATCH_WAIT_SECS = 1.0
+#: Publications waiting for the file, at most (a few seconds of a whole stack's percepts).
+RECORD_QUEUE_LINES = 4096
+#: How long the end of a recording waits for the lines still queued to be written, seconds.
+DRAIN_SECS = 5.0
 
 
 class Line(msgspec.Struct):
@@ -44,6 +53,8 @@ class RecordStats:
 
     lines: int
     keys: dict[str, int]
+    #: Publications lost because the writer fell behind (the inbox was full).
+    dropped: int = 0
 
 
 def record(
@@ -54,41 +65,55 @@ def record(
     stop: threading.Event,
     duration_secs: float | None = None,
     max_lines: int | None = None,
+    queue_lines: int = RECORD_QUEUE_LINES,
 ) -> RecordStats:
     """Write every publication on ``key_exprs`` to ``path`` until stopped (or bounds reached)."""
-    counts: dict[str, int] = {}
-    lock = threading.Lock()
-    full = threading.Event()
-    encoder = msgspec.json.Encoder()
     with path.open("wb") as out, open_session(client_config(connect, timeout_secs=10)) as session:
-
-        def on_sample(sample: zenoh.Sample) -> None:
-            key = str(sample.key_expr)
-            try:
-                # Re-encoded compactly: one publication must stay one line of the file.
-                value = msgspec.json.decode(sample.payload.to_bytes())
-            except msgspec.DecodeError:
-                with lock:
-                    counts[SKIPPED] = counts.get(SKIPPED, 0) + 1
-                return
-            line = Line(key=key, t=time.time(), payload=msgspec.Raw(encoder.encode(value)))
-            with lock:
-                if full.is_set():
-                    return
-                out.write(encoder.encode(line) + b"\n")
-                counts[key] = counts.get(key, 0) + 1
-                if max_lines is not None and _kept(counts) >= max_lines:
-                    full.set()
-                    stop.set()
-
-        subs = [session.declare_subscriber(k, on_sample) for k in key_exprs]
+        writer = _LineWriter(out, max_lines=max_lines, stop=stop)
+        # One inbox for every key, so that the file keeps the order the samples came in.
+        inbox = Inbox("record", writer.write, capacity=queue_lines, drops="newest")
+        subs = [declare_into(session, k, inbox) for k in key_exprs]
         try:
             wait_for_stop(stop, timeout_secs=duration_secs)
         finally:
-            full.set()
             for sub in subs:
                 sub.undeclare()
-    return RecordStats(_kept(counts), counts)
+            inbox.close(drain_secs=DRAIN_SECS)
+            writer.full.set()
+    return RecordStats(_kept(writer.counts), writer.counts, inbox.dropped)
+
+
+class _LineWriter:
+    """Writes one received publication a line; the inbox's thread calls it."""
+
+    def __init__(self, out: IO[bytes], *, max_lines: int | None, stop: threading.Event) -> None:
+        self.out = out
+        self.max_lines = max_lines
+        self.stop = stop
+        self.counts: dict[str, int] = {}
+        self.full = threading.Event()
+        self._lock = threading.Lock()
+        self._encoder = msgspec.json.Encoder()
+
+    def write(self, received: Received) -> None:
+        try:
+            # Re-encoded compactly: one publication must stay one line of the file.
+            value = msgspec.json.decode(received.payload)
+        except msgspec.DecodeError:
+            with self._lock:
+                self.counts[SKIPPED] = self.counts.get(SKIPPED, 0) + 1
+            return
+        line = Line(
+            key=received.key, t=received.t, payload=msgspec.Raw(self._encoder.encode(value))
+        )
+        with self._lock:
+            if self.full.is_set():
+                return
+            self.out.write(self._encoder.encode(line) + b"\n")
+            self.counts[received.key] = self.counts.get(received.key, 0) + 1
+            if self.max_lines is not None and _kept(self.counts) >= self.max_lines:
+                self.full.set()
+                self.stop.set()
 
 
 def _kept(counts: dict[str, int]) -> int:
@@ -147,4 +172,5 @@ def _publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
 def summary(stats: RecordStats, verb: str) -> str:
     """One line for the terminal, e.g. ``recorded 90 publications: percept/target 90``."""
     parts = ", ".join(f"{k} {n}" for k, n in sorted(stats.keys.items()))
-    return f"{verb} {stats.lines} publications" + (f": {parts}" if parts else "")
+    lost = f"; {stats.dropped} dropped (the writer fell behind)" if stats.dropped else ""
+    return f"{verb} {stats.lines} publications" + (f": {parts}" if parts else "") + lost

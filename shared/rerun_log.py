@@ -7,7 +7,9 @@ does not install rerun-sdk) never need it. Sinks, as given to ``--rerun``:
 - ``save:PATH``: write ``PATH`` when it ends in ``.rrd``, else ``PATH/<process>.rrd``; files of one
   stack share the recording id, so ``rerun PATH/*.rrd`` shows them as one recording.
 - ``connect`` or ``connect:URL``: stream to a viewer (default ``rerun+http://127.0.0.1:9876/proxy``).
-  The SDK buffers while no viewer listens, so a service never blocks on logging.
+  The SDK buffers while no viewer listens, up to its quota; then it would block the caller, so
+  every call goes through a bounded queue of its own (``shared/rerun_queue.py``) and a service
+  never blocks on logging: a full queue drops its oldest call and counts it.
 - ``serve``: serve gRPC (and the web viewer) from this process for others to connect to.
 """
 
@@ -18,6 +20,8 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from shared.rerun_queue import BoundedRecording
 
 if TYPE_CHECKING:
     import rerun as rr
@@ -67,8 +71,12 @@ def save_path(sink: RerunSink, process: str) -> Path:
     return path if path.suffix == ".rrd" else path / f"{process}.rrd"
 
 
-def open_recording(sink: RerunSink | str, *, process: str) -> rr.RecordingStream | None:
-    """Open the recording stream of ``process`` for ``sink``; None when the sink is ``off``."""
+def open_recording(sink: RerunSink | str, *, process: str) -> BoundedRecording | None:
+    """Open the recording of ``process`` for ``sink``; None when the sink is ``off``.
+
+    Its ``log`` never waits for the sink (see :class:`~shared.rerun_queue.BoundedRecording`);
+    report its :meth:`~shared.rerun_queue.BoundedRecording.stats` in the service's health.
+    """
     if isinstance(sink, str):
         sink = RerunSink.parse(sink)
     if sink.kind == "off":
@@ -84,7 +92,7 @@ def open_recording(sink: RerunSink | str, *, process: str) -> rr.RecordingStream
         stream.connect_grpc(sink.target)
     else:
         serve(stream)
-    return stream
+    return BoundedRecording(stream, name=f"rerun/{process}")
 
 
 def serve(stream: rr.RecordingStream) -> str:

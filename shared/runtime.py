@@ -24,7 +24,7 @@ import zenoh
 
 from shared import __version__, keys
 from shared.codec import BUSY, INTERNAL, RequestError, decode, encode
-from shared.messages.common import Empty, Health
+from shared.messages.common import BufferStats, Empty, Health
 
 log = logging.getLogger(__name__)
 
@@ -75,6 +75,7 @@ class ServiceRuntime:
         self._started = time.monotonic()
         self._token: Any = None
         self._extend_health: Callable[[Health], Health] = lambda common: common
+        self._buffers: list[Callable[[], BufferStats]] = []
 
     def add_queryable(
         self,
@@ -135,6 +136,13 @@ class ServiceRuntime:
         """
         self._extend_health = extend
 
+    def watch_buffer(self, stats: Callable[[], BufferStats]) -> None:
+        """Report ``stats()`` (a bounded buffer: what it holds and dropped) in every health reply.
+
+        It runs on Zenoh's thread, like :meth:`extend_health`, so it must not block.
+        """
+        self._buffers.append(stats)
+
     def start(self) -> None:
         """Declare the health queryable and the liveliness token: the service is up."""
         health_key = keys.health(self.service)
@@ -156,6 +164,7 @@ class ServiceRuntime:
                 busy=self.counters.busy,
                 workers=self._workers,
                 queryables=list(self._keys),
+                buffers=[stats() for stats in self._buffers],
             )
 
     def close(self) -> None:

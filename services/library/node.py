@@ -2,7 +2,9 @@
 
 Besides the contract it answers ``library/templates/<label>``, ``library/recall`` (movements
 segmented from ``percept/target``), ``library/export`` and ``library/import``, and publishes
-``library/events`` after every change.
+``library/events`` after every change. ``percept/target`` samples reach the segmenter through an
+inbox of a whole demonstration's length that drops its oldest sample when full (so after a stall
+the recent movement is kept), counted in ``health/library``.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from services.library.handlers import LibraryHandlers
 from services.library.library import Library
 from shared import keys
 from shared.config import with_db_in
+from shared.inbox import subscribe_typed
 from shared.messages import (
     ClassifyRequest,
     Empty,
@@ -30,13 +33,16 @@ from shared.messages import (
     TemplatesRequest,
 )
 from shared.rerun_log import RerunSink, open_recording
-from shared.runtime import Publisher, ServiceRuntime, typed_callback
+from shared.rerun_queue import Recording
+from shared.runtime import Publisher, ServiceRuntime
 from shared.service import serve
 from shared.session import ZenohConfig
 
 log = logging.getLogger(__name__)
 
 DB_NAME = "library.sqlite"
+#: ``percept/target`` samples waiting for the segmenter, at most: about 34 s of frames at 30 Hz.
+SEGMENT_QUEUE_TARGETS = 1024
 
 
 def with_data_dir(cfg: LibraryConfig, data_dir: Path | None) -> LibraryConfig:
@@ -74,10 +80,17 @@ def run(
         runtime.add_queryable(keys.LIBRARY_RECALL, RecallRequest, handlers.recall)
         runtime.add_queryable(keys.LIBRARY_EXPORT, Empty, handlers.export)
         runtime.add_queryable(keys.LIBRARY_IMPORT, ImportRequest, handlers.import_)
-        subscriber = session.declare_subscriber(
+        subscriber = subscribe_typed(
+            session,
             keys.PERCEPT_TARGET,
-            typed_callback(Target, lambda target: handlers.observe(target.pose, target.t)),
+            lambda target: handlers.observe(target.pose, target.t),
+            message_type=Target,
+            capacity=SEGMENT_QUEUE_TARGETS,
+            drops="oldest",
         )
+        runtime.watch_buffer(subscriber.stats)
+        if rec is not None:
+            runtime.watch_buffer(rec.stats)
 
         def cleanup() -> None:
             subscriber.undeclare()
@@ -89,7 +102,7 @@ def run(
     serve("library", zenoh_cfg, build, stop=stop, duration_secs=duration_secs, ready=ready)
 
 
-def _emitter(events: Publisher, rec: object | None) -> Callable[[LibraryEvent], None]:
+def _emitter(events: Publisher, rec: Recording | None) -> Callable[[LibraryEvent], None]:
     view = None
     if rec is not None:
         from services.library.rerun_view import LibraryView  # rerun is optional

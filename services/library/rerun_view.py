@@ -7,6 +7,7 @@ from typing import Any
 import rerun as rr
 
 from shared.messages import LibraryEvent
+from shared.rerun_queue import Recording
 
 
 class LibraryView:
@@ -14,7 +15,7 @@ class LibraryView:
 
     def __init__(self, rec: Any) -> None:
         """Log into the recording stream ``rec``."""
-        self.rec: rr.RecordingStream = rec
+        self.rec: Recording = rec
         self.learnt = 0
 
     def log(self, event: LibraryEvent) -> None:

@@ -84,7 +84,8 @@ def run(
         store.count(),
         cfg.db_path or "memory",
     )
-    view = _view(open_recording(rerun, process="planner"))
+    rec = open_recording(rerun, process="planner")
+    view = _view(rec)
 
     def build(session: zenoh.Session, runtime: ServiceRuntime) -> Callable[[], None]:
         status = Publisher(session, keys.ACTIONS_STATUS, reliable=True)
@@ -101,6 +102,9 @@ def run(
 
         watched = WatchedHistory(cfg.watched_size)
         buffer, feed = PerceptBuffer(), SnapshotFeed()
+        runtime.watch_buffer(buffer.stats)
+        if rec is not None:
+            runtime.watch_buffer(rec.stats)
         loop = SnapshotLoop(
             cfg,
             library,

@@ -1,11 +1,17 @@
-"""The latest percepts, kept for the state generator's loop (written by Zenoh callbacks)."""
+"""The latest percepts, kept for the state generator's loop (written by Zenoh callbacks).
+
+One slot per kind, so nothing queues however slow the loop is: an object percept that comes
+before the loop took the previous one replaces it (the newest is the world as it is now), and
+``dropped`` counts those, reported in ``health/planner``.
+"""
 
 from __future__ import annotations
 
 import threading
 from dataclasses import dataclass
 
-from shared.messages import Demonstrator, Objects, RobotState
+from shared import keys
+from shared.messages import BufferStats, Demonstrator, Objects, RobotState
 
 
 @dataclass
@@ -25,13 +31,29 @@ class PerceptBuffer:
         self._latest = Latest()
         self._robot_seq = 0
         self._cond = threading.Condition()
+        self.dropped = 0
+        self._high_water = 0
 
     def objects(self, message: Objects) -> None:
         """A new ``percept/objects``."""
         with self._cond:
+            self.dropped += int(self._latest.fresh > 0)
             self._latest.objects = message
             self._latest.fresh += 1
+            self._high_water = 1
             self._cond.notify_all()
+
+    def stats(self) -> BufferStats:
+        """The object percept's slot as a bounded buffer of one, for a health reply."""
+        with self._cond:
+            return BufferStats(
+                name=keys.PERCEPT_OBJECTS,
+                capacity=1,
+                queued=int(self._latest.fresh > 0),
+                high_water=self._high_water,
+                dropped=self.dropped,
+                drops="oldest",
+            )
 
     def demonstrator(self, message: Demonstrator) -> None:
         """A new ``percept/demonstrator``."""

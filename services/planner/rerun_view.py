@@ -9,6 +9,7 @@ import rerun as rr
 from services.planner.actions import Action
 from services.planner.values import fact
 from shared.messages import ActionStatus, StateSnapshot
+from shared.rerun_queue import Recording
 
 
 class PlannerView:
@@ -16,7 +17,7 @@ class PlannerView:
 
     def __init__(self, rec: Any) -> None:
         """Log into the recording stream ``rec``."""
-        self.rec: rr.RecordingStream = rec
+        self.rec: Recording = rec
         self.steps: list[Action] = []
 
     def log_plan(self, name: str, steps: list[Action]) -> None:

@@ -33,6 +33,7 @@ from shared.messages import (
     StopCommand,
 )
 from shared.rerun_log import RerunSink, open_recording
+from shared.rerun_queue import Recording
 from shared.runtime import Publisher, ServiceRuntime
 from shared.service import serve
 from shared.session import ZenohConfig
@@ -131,6 +132,9 @@ def run(
             return robot_health(common, obs, gripper=cfg.robot.gripper)
 
         runtime.extend_health(health)
+        rec = open_recording(rerun, process="robot")
+        if rec is not None:
+            runtime.watch_buffer(rec.stats)
         publisher = Publisher(session, keys.ROBOT_STATE)
         camera = Publisher(session, keys.ROBOT_CAMERA)
         halt = threading.Event()
@@ -144,7 +148,7 @@ def run(
             threading.Thread(
                 target=_publish_state,
                 args=(cfg, handlers, publisher),
-                kwargs={"halt": halt, "rerun": rerun},
+                kwargs={"halt": halt, "rec": rec},
                 daemon=True,
             ),
             threading.Thread(
@@ -212,9 +216,8 @@ def _publish_state(
     publisher: Publisher,
     *,
     halt: threading.Event,
-    rerun: RerunSink | str,
+    rec: Recording | None,
 ) -> None:
-    rec = open_recording(rerun, process="robot")
     view = None
     if rec is not None:
         from services.robot.rerun_view import RobotView  # rerun is optional

@@ -10,6 +10,7 @@ from collections import deque
 import rerun as rr
 
 from shared.messages import RobotState
+from shared.rerun_queue import Recording
 
 JOINTS = ("base_yaw", "shoulder", "elbow", "wrist_roll", "wrist_pitch")
 
@@ -17,7 +18,7 @@ JOINTS = ("base_yaw", "shoulder", "elbow", "wrist_roll", "wrist_pitch")
 class RobotView:
     """Logs every ``robot/state`` message."""
 
-    def __init__(self, rec: rr.RecordingStream, *, path_length: int = 600) -> None:
+    def __init__(self, rec: Recording, *, path_length: int = 600) -> None:
         """Log into ``rec``, keeping ``path_length`` poses of the base path."""
         self.rec = rec
         self.path: deque[tuple[float, float, float]] = deque(maxlen=path_length)

@@ -1,7 +1,9 @@
 """The body schema on Zenoh: ``schema/fk|ik|path|info`` and immediate imitation.
 
 Immediate imitation subscribes to ``percept/target`` and sends the arm's solution to
-``robot/cmd/arm`` through the latest-target-wins gate (see ``follow.py``).
+``robot/cmd/arm`` through the latest-target-wins gate (see ``follow.py``). Targets reach the
+solver through a small inbox that drops its oldest target when the solver falls behind (the
+newest is where the hand is), counted in ``health/schema``.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from services.schema.ik import IkResult
 from services.schema.loader import load_description
 from shared import keys
 from shared.codec import encode
+from shared.inbox import subscribe_typed
 from shared.messages import (
     ArmCommand,
     Empty,
@@ -29,11 +32,14 @@ from shared.messages import (
     Target,
 )
 from shared.rerun_log import RerunSink, open_recording
-from shared.runtime import ServiceRuntime, typed_callback
+from shared.runtime import ServiceRuntime
 from shared.service import serve
 from shared.session import ZenohConfig
 
 log = logging.getLogger(__name__)
+
+#: Targets waiting for the solver, at most: a few frames; older ones are dropped first.
+FOLLOW_QUEUE_TARGETS = 8
 
 
 def run(
@@ -57,13 +63,21 @@ def run(
         runtime.add_queryable(keys.SCHEMA_FK, FkRequest, handlers.fk)
         runtime.add_queryable(keys.SCHEMA_IK, IkRequest, handlers.ik)
         runtime.add_queryable(keys.SCHEMA_PATH, PathRequest, handlers.path)
+        if rec is not None:
+            runtime.watch_buffer(rec.stats)
         if not follow:
             return lambda: None
         follower = Follower(description, cfg, _arm_sender(session), on_solved=on_solved)
         follower.start()
-        subscriber = session.declare_subscriber(
-            keys.PERCEPT_TARGET, typed_callback(Target, lambda target: follower.offer(target.pose))
+        subscriber = subscribe_typed(
+            session,
+            keys.PERCEPT_TARGET,
+            lambda target: follower.offer(target.pose),
+            message_type=Target,
+            capacity=FOLLOW_QUEUE_TARGETS,
+            drops="oldest",
         )
+        runtime.watch_buffer(subscriber.stats)
 
         def cleanup() -> None:
             subscriber.undeclare()

@@ -11,6 +11,7 @@ import rerun as rr
 
 from services.schema.description import ArmDescription
 from services.schema.info import arm_drawing
+from shared.rerun_queue import Recording
 
 AXIS_COLOURS = [(230, 60, 60), (60, 200, 60), (60, 90, 230)]
 
@@ -19,7 +20,7 @@ class SchemaView:
     """Logs the arm at each solution, with the recent target and achieved paths."""
 
     def __init__(
-        self, rec: rr.RecordingStream, description: ArmDescription, *, path_length: int = 400
+        self, rec: Recording, description: ArmDescription, *, path_length: int = 400
     ) -> None:
         """Log ``description``'s arm into ``rec``, keeping ``path_length`` points of each path."""
         self.rec = rec

@@ -29,6 +29,7 @@ from shared import keys
 from shared.codec import decode
 from shared.messages import Demonstrator, InfoReply, Markers, Objects, Target
 from shared.rerun_log import RerunSink, open_recording
+from shared.rerun_queue import Recording
 from shared.runtime import STOP_POLL_SECS, Publisher, ServiceRuntime, wait_for_services
 from shared.service import serve
 from shared.session import ZenohConfig
@@ -70,16 +71,22 @@ def run(
 ) -> None:
     """Serve the vision service until ``stop`` (or ``duration_secs``, or ``num_frames`` frames)."""
 
-    def build(session: zenoh.Session, _runtime: ServiceRuntime) -> Any:
+    def build(session: zenoh.Session, runtime: ServiceRuntime) -> Any:
         reach = arm_reach_m(session, timeout_secs=cfg.schema_timeout_secs)
         vision_cfg = cfg.vision if reach is None else cfg.vision.with_reach(reach)
         log.info("arm reach %s", f"{reach:.3f} m from schema/info" if reach else "default")
         publishers = {name: Publisher(session, key) for name, (key, _) in PUBLICATIONS.items()}
+        rec = open_recording(rerun, process="vision")
+        # One inbox for the service's life, so that health/vision counts every frame dropped.
+        inbox = LatestFrame()
+        runtime.watch_buffer(inbox.stats)
+        if rec is not None:
+            runtime.watch_buffer(rec.stats)
         loop_stop = threading.Event()
         worker = threading.Thread(
             target=_loop,
             args=(session, cfg, vision_cfg, publishers),
-            kwargs={"stop": loop_stop, "rerun": rerun, "num_frames": num_frames},
+            kwargs={"stop": loop_stop, "rec": rec, "inbox": inbox, "num_frames": num_frames},
             name="vision-loop",
             daemon=True,
         )
@@ -105,12 +112,12 @@ def _loop(  # noqa: PLR0917 - the thread's positional arguments
     publishers: dict[str, Publisher],
     *,
     stop: threading.Event,
-    rerun: RerunSink | str,
+    rec: Recording | None,
+    inbox: LatestFrame,
     num_frames: int | None,
 ) -> None:
     if cfg.start_after and not _wait_to_start(session, cfg, stop=stop):
         return
-    rec = open_recording(rerun, process="vision")
     view = None
     if rec is not None:
         from services.vision.rerun_view import VisionView  # rerun is optional
@@ -124,7 +131,7 @@ def _loop(  # noqa: PLR0917 - the thread's positional arguments
             source = (
                 _local_frames(cfg, vision_cfg, stop)
                 if key is None
-                else _subscribed_frames(session, key, vision_cfg, stop=stop)
+                else _subscribed_frames(session, key, vision_cfg, inbox=inbox, stop=stop)
             )
             for image, t_secs, frame_cfg in source:
                 count += 1
@@ -157,13 +164,19 @@ def _local_frames(
 
 
 def _subscribed_frames(
-    session: zenoh.Session, key: str, vision_cfg: VisionConfig, *, stop: threading.Event
+    session: zenoh.Session,
+    key: str,
+    vision_cfg: VisionConfig,
+    *,
+    inbox: LatestFrame,
+    stop: threading.Event,
 ) -> Iterator[Sourced]:
     """Frames published on ``key`` (``robot/camera``), newest first, each with its camera.
 
-    A payload that is not a frame is logged and skipped; the subscription ends with the loop.
+    The subscriber's callback only offers the payload to ``inbox`` (one frame, the newest), so
+    a slow frame loop drops frames instead of holding Zenoh's thread. A payload that is not a
+    frame is logged and skipped; the subscription ends with the loop.
     """
-    inbox = LatestFrame()
     subscriber = session.declare_subscriber(
         key, lambda sample: inbox.offer(sample.payload.to_bytes())
     )

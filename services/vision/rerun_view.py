@@ -8,6 +8,7 @@ import numpy as np
 import rerun as rr
 
 from services.vision.results import FrameResult
+from shared.rerun_queue import Recording
 
 #: Display colours of the markers (RGB), matching their physical colours.
 COLOURS = {
@@ -23,9 +24,7 @@ BONES = (("head", "neck"), ("neck", "shoulder"), ("shoulder", "elbow"), ("elbow"
 class VisionView:
     """Logs frames and percepts to one recording stream."""
 
-    def __init__(
-        self, rec: rr.RecordingStream, *, image_every: int, path_length: int = 300
-    ) -> None:
+    def __init__(self, rec: Recording, *, image_every: int, path_length: int = 300) -> None:
         """Log into ``rec``; the image every ``image_every`` frames, the last targets as a path."""
         self.rec = rec
         self.image_every = image_every

@@ -20,7 +20,7 @@ import numpy as np
 from services.vision.config import VisionConfig
 from shared import keys
 from shared.codec import RequestError, decode
-from shared.messages import CameraFrame
+from shared.messages import BufferStats, CameraFrame
 
 ZENOH_SCHEME = "zenoh:"
 
@@ -93,12 +93,18 @@ def with_camera(cfg: VisionConfig, frame: CameraImage) -> VisionConfig:
 
 
 class LatestFrame:
-    """The newest payload offered (from a subscriber's thread), taken by the frame loop."""
+    """The newest payload offered (from a subscriber's thread), taken by the frame loop.
 
-    def __init__(self) -> None:
+    A bounded buffer of one frame: a frame the loop has not taken yet is replaced by the next
+    (the oldest is dropped, since the newest is what the camera sees now) and counted.
+    """
+
+    def __init__(self, name: str = keys.ROBOT_CAMERA) -> None:
         """Empty; ``dropped`` counts payloads replaced before they were taken."""
+        self.name = name
         self._cond = threading.Condition()
         self._payload: bytes | None = None
+        self._high_water = 0
         self.dropped = 0
 
     def offer(self, payload: bytes) -> None:
@@ -106,7 +112,20 @@ class LatestFrame:
         with self._cond:
             self.dropped += int(self._payload is not None)
             self._payload = payload
+            self._high_water = 1
             self._cond.notify()
+
+    def stats(self) -> BufferStats:
+        """The slot as a bounded buffer of one, for a health reply."""
+        with self._cond:
+            return BufferStats(
+                name=self.name,
+                capacity=1,
+                queued=int(self._payload is not None),
+                high_water=self._high_water,
+                dropped=self.dropped,
+                drops="oldest",
+            )
 
     def take(self, *, timeout_secs: float) -> bytes | None:
         """The newest payload, waiting up to ``timeout_secs``; None when none came."""

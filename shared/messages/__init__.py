@@ -23,7 +23,15 @@ from shared.messages.actions import (
     RehearsedStep,
     Watched,
 )
-from shared.messages.common import Empty, ErrorReply, Health, Message, Request, Stamped
+from shared.messages.common import (
+    BufferStats,
+    Empty,
+    ErrorReply,
+    Health,
+    Message,
+    Request,
+    Stamped,
+)
 from shared.messages.library import (
     Candidate,
     ClassifyReply,
@@ -98,6 +106,7 @@ __all__ = [
     "ArmCommanded",
     "BaseCommand",
     "BaseCommanded",
+    "BufferStats",
     "CameraFrame",
     "Candidate",
     "ChainInfo",

@@ -48,6 +48,24 @@ class ErrorReply(Message):
     message: str
 
 
+class BufferStats(Message):
+    """One bounded buffer between a producer that never waits and a slower consumer."""
+
+    #: What it buffers, e.g. ``percept/target`` or ``rerun``.
+    name: str
+    #: Most items it holds; a full buffer drops instead of growing.
+    capacity: int
+    #: Items waiting now.
+    queued: int
+    #: Most items it has held at once since start (never above ``capacity``).
+    high_water: int
+    #: Items dropped since start because the buffer was full.
+    dropped: int
+    #: Which are dropped when full: ``oldest`` (the waiting item that came first) or ``newest``
+    #: (the item offered is refused).
+    drops: str
+
+
 class Health(Message):
     """Reply of ``health/<service>``."""
 
@@ -65,3 +83,5 @@ class Health(Message):
     workers: int = 0
     #: Keys this service answers.
     queryables: list[str] = msgspec.field(default_factory=list)
+    #: The service's bounded buffers (subscriptions, Rerun logging) and what each dropped.
+    buffers: list[BufferStats] = msgspec.field(default_factory=list)
