@@ -1,8 +1,8 @@
-"""``imitate camera-check|door-check|exec-check``: the end-to-end checks, on the real services.
+"""``imitate camera-check|door-check|exec-check|load``: the end-to-end checks, on the real services.
 
-Each runs services in this process over an embedded router and prints what it measured
-(``services/camera_check.py``, ``door_check.py``, ``exec_check.py``); it exits 1 when a run did
-not meet its outcome.
+Each runs services over an embedded router and prints what it measured
+(``services/camera_check.py``, ``door_check.py``, ``exec_check.py``, ``load.py``); it exits 1
+when a run did not meet its outcome.
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ def add_check_commands(
         _add_door_check(sub)
     if {"robot", "schema", "planner", "vision"} <= services:
         _add_exec_check(sub)
+    if {"schema", "library"} <= services:
+        _add_load(sub)
 
 
 def _add_camera_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -112,3 +114,49 @@ def _run_exec_check(args: argparse.Namespace) -> int:
     runs = [run_exec(seed, fault, turn_rad=turn_rad) for fault in faults for seed in seeds]
     print(json.dumps(summary(runs), indent=2) if args.json else table(runs))
     return 0 if all(opened(r) for r in runs) else 1
+
+
+def _add_load(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    load = sub.add_parser(
+        "load",
+        help="N concurrent clients per key against the real services, beside a raw Zenoh echo",
+        description="Start an embedded router, the schema and the library as their own "
+        "processes and a raw echo queryable; then N client processes ask each key for SECS "
+        "seconds, the service and the echo in turn. Prints requests, busy and other errors, "
+        "p50/p99 against the raw round trip, and each service's memory before and after. "
+        "Exit code 1 when any answer was an error other than busy.",
+    )
+    load.add_argument("--clients", type=int, default=4, help="client processes (4)")
+    load.add_argument("--secs", type=float, default=10.0, help="seconds per key and run (10)")
+    load.add_argument(
+        "--keys",
+        default="library/classify,schema/ik,schema/path",
+        help="comma-separated keys to load (default all three)",
+    )
+    load.add_argument("--runs", type=int, default=1, help="repeats of every key, for the spread")
+    load.add_argument("--json", action="store_true", help="print one JSON object instead")
+    load.set_defaults(func=_run_load)
+
+
+def _run_load(args: argparse.Namespace) -> int:
+    from services.load import LoadConfig, LoadError, run_load
+    from services.load_report import table
+
+    try:
+        cfg = LoadConfig(
+            clients=args.clients,
+            secs=args.secs,
+            keys=[k for k in args.keys.split(",") if k],
+            runs=args.runs,
+            progress=lambda line: print(f"imitate load: {line}", file=sys.stderr, flush=True),
+        )
+    except ValueError as exc:
+        print(f"imitate load: {exc}", file=sys.stderr)
+        return 2
+    try:
+        report = run_load(cfg)
+    except LoadError as exc:
+        print(f"imitate load: {exc}", file=sys.stderr)
+        return 1
+    print(json.dumps(report, indent=2) if args.json else table(report))
+    return 0 if all(k["total"]["errors"] == 0 for k in report["keys"].values()) else 1

@@ -141,13 +141,18 @@ def _loopback(endpoint: str) -> str:
     return endpoint.replace("0.0.0.0", "127.0.0.1").replace("[::]", "[::1]")
 
 
+def die_with_parent() -> None:
+    """Ask the kernel to SIGTERM this process when its parent dies (Linux), so none is left."""
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 def _child_entry(name: str, argv: list[str]) -> None:
     """Entry point of a spawned service process."""
     # Ctrl-C reaches the supervisor only, which stops the services in order (no restart storm).
     os.setpgrp()
-    if sys.platform.startswith("linux"):
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    die_with_parent()
     sys.exit(service_main(name)(argv))
 
 

@@ -44,6 +44,9 @@ ROBOT_CMD_STOP = "robot/cmd/stop"
 HEALTH_PREFIX = "health"
 HEALTH_ALL = "health/*"
 
+#: Where ``imitate load`` answers its raw echo (a tool's key, no service's contract).
+LOAD_ECHO_PREFIX = "load/echo"
+
 SERVICE_NAMES = ("vision", "schema", "library", "planner", "robot")
 
 
@@ -62,3 +65,8 @@ def actions_complex(name: str) -> str:
 def library_template(label: str) -> str:
     """Return the key of one template, ``library/templates/<label>``."""
     return f"{LIBRARY_TEMPLATES}/{label}"
+
+
+def load_echo(key: str) -> str:
+    """Return the key of ``imitate load``'s raw echo for ``key``: ``load/echo/schema/ik``."""
+    return f"{LOAD_ECHO_PREFIX}/{key}"

@@ -1,0 +1,140 @@
+"""The figures of ``imitate load``: per key and run, their spread over runs, and the table.
+
+Every latency is a client's round trip, ms. ``service`` is the key's service, ``raw_echo`` the
+echo queryable asked in turn by the same clients with the same payloads (the raw Zenoh round
+trip of this machine at this moment), ``handler`` the handler's own compute measured alone in
+the runner's process. ``overhead_p50`` = service p50 / raw echo p50 (the issue's goal: at most
+1.5); ``overhead_minus_handler_p50`` = (service p50 - handler p50) / raw echo p50, what is left
+of the service's latency once its compute is taken out (transport, runtime, codec, queueing).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from services.load_client import PhaseResult
+
+#: The goal of issue #14 for a service's round trip against the raw one, at p50.
+OVERHEAD_GOAL_P50 = 1.5
+
+
+def percentiles_ms(values: Sequence[float]) -> dict[str, float | None]:
+    """p50 and p99 of ``values`` (None when there are none)."""
+    if not values:
+        return {"p50": None, "p99": None}
+    p50, p99 = np.percentile(np.asarray(values, dtype=float), [50, 99])
+    return {"p50": round(float(p50), 3), "p99": round(float(p99), 3)}
+
+
+def key_run(
+    results: Sequence[PhaseResult], *, secs: float, handler_p50_ms: float
+) -> dict[str, Any]:
+    """One key's figures for one run, from every client's result of that phase."""
+    service = [ms for r in results for ms in r.service_ms]
+    echo = [ms for r in results for ms in r.echo_ms]
+    errors: dict[str, int] = {}
+    for r in results:
+        for code, n in r.errors.items():
+            errors[code] = errors.get(code, 0) + n
+    ok, busy = sum(r.ok for r in results), sum(r.busy for r in results)
+    requests = ok + busy + sum(errors.values())
+    service_p, echo_p = percentiles_ms(service), percentiles_ms(echo)
+    out: dict[str, Any] = {
+        "requests": requests,
+        "ok": ok,
+        "busy": busy,
+        "errors": sum(errors.values()),
+        "errors_by_code": errors,
+        "first_error": next((r.first_error for r in results if r.first_error), ""),
+        "echo_errors": sum(r.echo_errors for r in results),
+        "requests_per_s": round(requests / secs, 1),
+        "service_ms": service_p,
+        "raw_echo_ms": echo_p,
+        "overhead_p50": None,
+        "overhead_minus_handler_p50": None,
+        "service_minus_handler_p50_ms": None,
+    }
+    if service_p["p50"] is not None and echo_p["p50"]:
+        out["overhead_p50"] = round(service_p["p50"] / echo_p["p50"], 2)
+        left_ms = service_p["p50"] - handler_p50_ms
+        out["service_minus_handler_p50_ms"] = round(left_ms, 3)
+        out["overhead_minus_handler_p50"] = round(left_ms / echo_p["p50"], 2)
+    return out
+
+
+SPREAD_FIELDS = {
+    "service_p50_ms": ("service_ms", "p50"),
+    "service_p99_ms": ("service_ms", "p99"),
+    "raw_echo_p50_ms": ("raw_echo_ms", "p50"),
+    "raw_echo_p99_ms": ("raw_echo_ms", "p99"),
+    "overhead_p50": ("overhead_p50", None),
+    "overhead_minus_handler_p50": ("overhead_minus_handler_p50", None),
+    "requests_per_s": ("requests_per_s", None),
+}
+
+
+def spread(runs: Sequence[dict[str, Any]]) -> dict[str, dict[str, float] | None]:
+    """Median, min and max over runs of each headline figure."""
+    out: dict[str, dict[str, float] | None] = {}
+    for name, (field, part) in SPREAD_FIELDS.items():
+        values = [r[field] if part is None else r[field][part] for r in runs]
+        values = [v for v in values if v is not None]
+        out[name] = (
+            {
+                "median": round(float(np.median(values)), 3),
+                "min": round(min(values), 3),
+                "max": round(max(values), 3),
+            }
+            if values
+            else None
+        )
+    return out
+
+
+def table(report: dict[str, Any]) -> str:
+    """The report as text: one line per key (medians over runs, [min-max] when several)."""
+    lines = [
+        f"imitate load: {report['clients']} clients x {report['secs']:g} s per key, "
+        f"{report['runs']} run(s), {report['machine']['cpus']} CPUs "
+        f"(load {report['machine']['load_before']})",
+        f"{'key':18} {'req/s':>8} {'ok':>7} {'busy':>5} {'err':>4} "
+        f"{'p50 ms':>14} {'p99 ms':>8} {'echo p50':>14} {'echo p99':>8} {'handler':>8} "
+        f"{'ratio':>12} {'-handler':>12}",
+    ]
+    for key, entry in report["keys"].items():
+        s, total = entry["spread"], entry["total"]
+        lines.append(
+            f"{key:18} {_m(s['requests_per_s'], 0):>8} {total['ok']:>7} {total['busy']:>5} "
+            f"{total['errors']:>4} {_r(s['service_p50_ms'], 3):>14} "
+            f"{_m(s['service_p99_ms'], 2):>8} "
+            f"{_r(s['raw_echo_p50_ms'], 3):>14} {_m(s['raw_echo_p99_ms'], 2):>8} "
+            f"{entry['handler_ms']['p50']:>8.3f} {_r(s['overhead_p50'], 2):>12} "
+            f"{_r(s['overhead_minus_handler_p50'], 2):>12}"
+        )
+        if total["first_error"]:
+            lines.append(f"  first error: {total['first_error']}")
+    for name, rss in report["rss_mb"].items():
+        lines.append(
+            f"rss {name}: {rss['before']:.1f} -> {rss['after']:.1f} MB "
+            f"(growth {rss['growth']:+.1f} MB, peak seen {rss['peak']:.1f})"
+        )
+    lines.append(
+        f"ratio = service p50 / raw echo p50 (goal <= {OVERHEAD_GOAL_P50}); "
+        "-handler = (service p50 - handler p50) / raw echo p50"
+    )
+    return "\n".join(lines)
+
+
+def _m(value: dict[str, float] | None, digits: int) -> str:
+    return "-" if value is None else f"{value['median']:.{digits}f}"
+
+
+def _r(value: dict[str, float] | None, digits: int) -> str:
+    if value is None:
+        return "-"
+    if value["min"] == value["max"]:
+        return f"{value['median']:.{digits}f}"
+    return f"{value['median']:.{digits}f} [{value['min']:.{digits}f}-{value['max']:.{digits}f}]"
