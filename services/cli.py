@@ -17,7 +17,9 @@ import zenoh
 
 from services.checks_cli import add_check_commands
 from services.data_cli import add_data_commands
+from services.faults_cli import add_fault_commands
 from services.registry import available_services, has_module, service_main
+from services.router import add_router_command
 from services.security_cli import add_security_commands
 from shared.cli import add_login_args
 from shared.config import ConfigError
@@ -50,6 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(title="commands", metavar="COMMAND")
     _add_up(sub)
+    add_router_command(sub)
     serve = sub.add_parser(
         "serve",
         help="run one service (what a compose container runs)",
@@ -65,6 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_check_commands(sub, set(available_services()))
     add_data_commands(sub)
     add_security_commands(sub)
+    add_fault_commands(sub)
     for name in ("robot", "library", "vision", "planner"):
         if has_module(name, "commands"):
             importlib.import_module(f"services.{name}.commands").add_commands(sub)
