@@ -132,7 +132,6 @@ def kill_each_service(
             data_dir=Path(scratch),
             services=names,
             log_level="WARNING",
-            backoff_initial_secs=0.2,
         )
         stop, ready = threading.Event(), threading.Event()
         up = threading.Thread(
