@@ -20,7 +20,8 @@ from typing import Any
 
 import zenoh
 
-from services.fault_store import DOOR_DEMONSTRATION, letters
+from services.fault_store import letters
+from services.planner.examples import DOOR_DEMONSTRATION
 from services.registry import available_services
 from services.supervisor import UpConfig, free_endpoint, run_up
 from shared import keys
@@ -81,7 +82,11 @@ def _learn(session: zenoh.Session, names: list[str]) -> None:
             if _ask(session, keys.LIBRARY_LEARN, {"points": points, "label": label}) is None:
                 raise RuntimeError("library/learn did not answer before the kills")
     if "planner" in names:
-        request = {"name": "open_fridge", "demonstration": DOOR_DEMONSTRATION, "replace": True}
+        request = {
+            "name": "open_fridge",
+            "demonstration": list(DOOR_DEMONSTRATION),
+            "replace": True,
+        }
         if _ask(session, keys.ACTIONS_LEARN, request, timeout_secs=10) is None:
             raise RuntimeError("actions/learn did not answer before the kills")
 

@@ -28,6 +28,7 @@ import zenoh
 from services.library.config import LibraryConfig
 from services.library.library import Library
 from services.library.node import DB_NAME as LIBRARY_DB
+from services.planner.examples import DOOR_DEMONSTRATION
 from services.planner.node import DB_NAME as PLANNER_DB
 from services.planner.store import ActionStore
 from services.registry import service_main
@@ -38,19 +39,6 @@ from shared.runtime import wait_for_services
 from shared.session import client_config, open_session, router_config
 
 Stored = Literal["library", "planner"]
-#: The door demonstration as abstract states (what the planner's generator reports).
-_H = "fridge_handle"
-DOOR_DEMONSTRATION: list[dict[str, bool | float | str]] = [
-    {f"{_H}.visible": False},
-    {f"{_H}.visible": True},
-    {f"{_H}.visible": True, f"{_H}.approaching": True, f"{_H}.distance_m": 0.9},
-    {f"{_H}.visible": True, f"{_H}.reachable": True},
-    {f"{_H}.visible": True, f"{_H}.reachable": True, f"{_H}.at_hand": True},
-    {f"{_H}.at_hand": True, f"{_H}.held": True},
-    {f"{_H}.held": True, f"{_H}.carrying": True},
-    {f"{_H}.held": True, f"{_H}.door": "open", f"{_H}.door_angle_rad": 1.2},
-    {f"{_H}.held": False, f"{_H}.at_hand": False, f"{_H}.door": "open"},
-]
 
 
 @dataclass
@@ -92,7 +80,7 @@ def _request(
         label, points = pool[i % len(pool)]
         return label, json.dumps({"points": points, "label": label}).encode()
     name = f"door{i % 5}"
-    body = {"name": name, "demonstration": DOOR_DEMONSTRATION, "replace": True}
+    body = {"name": name, "demonstration": list(DOOR_DEMONSTRATION), "replace": True}
     return name, json.dumps(body).encode()
 
 

@@ -6,6 +6,7 @@ import pytest
 
 from services.planner.actions import run_plan
 from services.planner.domain import Domain
+from services.planner.examples import door_demonstration
 from services.planner.learning import CONTAINED, EXTENDED, LearnError, learn
 from services.planner.rehearsal import BRIDGE, SKIPPED, STEP, rehearse
 from services.planner.values import fact
@@ -13,21 +14,6 @@ from services.planner.values import fact
 DOMAIN = Domain.load()
 H = "fridge_handle"
 PAPER_DOOR = ["Search", "Approach", "Reach", "Grab", "Carry", "Leave"]
-
-
-def door_demonstration() -> list[dict]:
-    """What the state generator reports of a demonstrator opening the door (no gripper seen)."""
-    return [
-        {f"{H}.visible": False},
-        {f"{H}.visible": True},
-        {f"{H}.visible": True, f"{H}.approaching": True, f"{H}.distance_m": 0.9},
-        {f"{H}.visible": True, f"{H}.reachable": True},
-        {f"{H}.visible": True, f"{H}.reachable": True, f"{H}.at_hand": True},
-        {f"{H}.at_hand": True, f"{H}.held": True},
-        {f"{H}.held": True, f"{H}.carrying": True},
-        {f"{H}.held": True, f"{H}.door": "open", f"{H}.door_angle_rad": 1.2},
-        {f"{H}.held": False, f"{H}.at_hand": False, f"{H}.door": "open"},
-    ]
 
 
 def test_a_door_demonstration_yields_the_papers_complex_action():

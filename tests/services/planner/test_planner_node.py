@@ -8,13 +8,14 @@ import queue
 import pytest
 
 from services.planner.config import PlannerConfig
+from services.planner.examples import door_demonstration
 from services.planner.node import run, with_data_dir
 from shared import keys
 from shared.codec import encode
 from shared.messages import Demonstrator, DemonstratorJoint, ObjectPercept, Objects
 from tests.fakes.services import services
 from tests.fakes.zenoh_client import ask, ask_raw, wait_for_match
-from tests.services.planner.test_planner_learning import PAPER_DOOR, door_demonstration
+from tests.services.planner.test_planner_learning import PAPER_DOOR
 
 
 @pytest.fixture

@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 
 from services.planner.domain import Domain
+from services.planner.examples import door_demonstration
 from services.planner.learning import learn
 from services.planner.store import ActionStore, from_json, to_json
 from services.planner.wire import complex_action, ground_steps
-from tests.services.planner.test_planner_learning import door_demonstration
 
 DOMAIN = Domain.load()
 
