@@ -4,15 +4,11 @@ from __future__ import annotations
 
 import json
 import os
-import queue
 import select
 import signal
 import subprocess
 import sys
-import threading
-import time
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -20,6 +16,7 @@ import pytest
 from services.registry import available_services
 from shared.session import client_config, open_session
 from tests.conftest import free_port
+from tests.fakes.up_stack import Stack, start_stack, stop_stack
 from tests.fakes.zenoh_client import ask, ask_raw, wait_for_tokens, watch_token_drop
 
 REPO = Path(__file__).resolve().parents[2]
@@ -30,77 +27,12 @@ pytestmark = [
 ]
 
 
-@dataclass
-class Stack:
-    process: subprocess.Popen[str]
-    endpoint: str
-    lines: queue.Queue[str]
-
-    def wait_for_line(self, needle: str, within_secs: float) -> str:
-        deadline = time.monotonic() + within_secs
-        while (left := deadline - time.monotonic()) > 0:
-            try:
-                line = self.lines.get(timeout=left)
-            except queue.Empty:
-                break
-            if needle in line:
-                return line
-        raise AssertionError(f"`{needle}` not printed within {within_secs} s")
-
-
-def _pump(stream, lines: queue.Queue[str]) -> None:
-    for line in stream:
-        lines.put(line)
-
-
-def _start_stack(data_dir: Path) -> Stack:
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    command = [
-        sys.executable,
-        "-m",
-        "services.cli",
-        "up",
-        "--listen",
-        endpoint,
-        "--data-dir",
-        str(data_dir),
-    ]
-    process = subprocess.Popen(
-        command,
-        cwd=REPO,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
-    )
-    lines: queue.Queue[str] = queue.Queue()
-    threading.Thread(target=_pump, args=(process.stdout, lines), daemon=True).start()
-    stack = Stack(process, endpoint, lines)
-    try:
-        stack.wait_for_line("ready:", within_secs=90)
-    except BaseException:
-        _stop_stack(stack)
-        raise
-    return stack
-
-
-def _stop_stack(stack: Stack) -> None:
-    if stack.process.poll() is None:
-        # Stopped as a user would, so that its services are gone before the next one starts.
-        stack.process.send_signal(signal.SIGINT)
-        try:
-            stack.process.wait(10)
-        except subprocess.TimeoutExpired:
-            stack.process.kill()
-            stack.process.wait(10)
-
-
 @pytest.fixture(scope="module")
 def _stacks() -> Iterator[list[Stack]]:
     started: list[Stack] = []
     yield started
     for stack in started:
-        _stop_stack(stack)
+        stop_stack(stack)
 
 
 @pytest.fixture
@@ -112,7 +44,7 @@ def stack(_stacks: list[Stack], tmp_path_factory: pytest.TempPathFactory) -> Sta
     gets a new stack. Starting five services takes seconds, so they are started once.
     """
     if not _stacks or _stacks[-1].process.poll() is not None:
-        _stacks.append(_start_stack(tmp_path_factory.mktemp("up") / "data"))
+        _stacks.append(start_stack(tmp_path_factory.mktemp("up") / "data"))
     return _stacks[-1]
 
 

@@ -6,14 +6,8 @@ robot (simulator) and the library are real processes that log in with their own 
 
 from __future__ import annotations
 
-import os
-import queue
-import signal
 import stat
-import subprocess
-import sys
 import threading
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -25,56 +19,22 @@ from shared.codec import decode
 from shared.messages.robot import RobotState
 from shared.security import SecurityFiles
 from shared.session import client_config, open_session
-from tests.conftest import free_port
+from tests.fakes.up_stack import start_stack, stop_stack
 
 REPO = Path(__file__).resolve().parents[2]
 LETTER = '{"points": [[0, 0], [0.1, 0.2], [0.2, 0], [0.3, 0.2]]}'
 pytestmark = pytest.mark.timeout(180)
 
 
-def _wait_for_line(lines: queue.Queue[str], needle: str, within_secs: float) -> None:
-    deadline = time.monotonic() + within_secs
-    while (left := deadline - time.monotonic()) > 0:
-        try:
-            if needle in lines.get(timeout=left):
-                return
-        except queue.Empty:
-            break
-    raise AssertionError(f"`{needle}` not printed within {within_secs} s")
-
-
 @pytest.fixture(scope="module")
 def secure_stack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, SecurityFiles]]:
     data = tmp_path_factory.mktemp("secure") / "data"
-    endpoint = f"tls/localhost:{free_port()}"
-    command = [sys.executable, "-m", "services.cli", "up", "--secure", "--listen", endpoint]
-    command += ["--data-dir", str(data), "--services", "robot,library"]
-    process = subprocess.Popen(
-        command,
-        cwd=REPO,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
-    )
-    lines: queue.Queue[str] = queue.Queue()
-
-    def pump() -> None:
-        assert process.stdout is not None
-        for line in process.stdout:
-            lines.put(line)
-
-    threading.Thread(target=pump, daemon=True).start()
+    extra = ["--secure", "--services", "robot,library"]
+    stack = start_stack(data, scheme="tls", extra=extra)
     try:
-        _wait_for_line(lines, "ready:", within_secs=90)
-        yield endpoint, SecurityFiles(data / "security")
+        yield stack.endpoint, SecurityFiles(data / "security")
     finally:
-        process.send_signal(signal.SIGINT)
-        try:
-            process.wait(15)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(10)
+        stop_stack(stack)
 
 
 def test_the_first_secure_run_makes_private_passwords_and_certificates(secure_stack):
