@@ -1,7 +1,9 @@
 """The accuracy targets on the real data sets (README "Results").
 
-The Table 2 set-ups take about a second and always run; the full chartraj, dollar1 LOWO and
-open-set runs take about a minute each and are marked slow (``pytest --slow``).
+These run on whole sets, tuning parts included: they guard the figures the defaults were chosen
+by against regressions; the reported figures are ``imitate library report``'s, on the report
+parts. The Table 2-sized set-ups take about a second and always run; the full chartraj, dollar1
+LOWO and open-set runs take about a minute each and are marked slow (``pytest --slow``).
 """
 
 from __future__ import annotations
@@ -11,10 +13,12 @@ import pytest
 from services.library.evaluate import evaluate
 
 
-def test_table2_setup_on_chartraj_beats_the_paper(chartraj):
+def test_table2_sized_setup_on_chartraj(chartraj):
+    # As many letters and samples a letter as the paper's Table 2, but tablet data of one
+    # writer: no comparison with the paper's camera demonstrations.
     out = evaluate(chartraj, "split", list("abcds"), 31, 0)
     assert out["samples"] == 155
-    assert out["accuracy"] >= 0.98  # the paper: 77.42 %
+    assert out["accuracy"] >= 0.98
 
 
 def test_table2_setup_on_pbdlib_letters(pbdlib):
@@ -34,7 +38,7 @@ def test_dollar1_leave_one_writer_out(dollar):
     out = evaluate(dollar, "split")
     assert out["folds"] == "leave one writer out" and out["fold_count"] == 10
     assert out["closed_set_accuracy"] >= 0.991
-    assert out["accuracy"] >= 0.98  # novel answers count as wrong (README: 98.48 %)
+    assert out["accuracy"] >= 0.98  # novel answers count as wrong (README, tuning data: 98.48 %)
 
 
 @pytest.mark.slow
