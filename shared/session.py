@@ -2,7 +2,10 @@
 
 Defaults avoid the known hangs (docs/architecture.md §6.3): multicast scouting is off, so only
 explicit endpoints connect; a client waits for its router (``connect/timeout_ms: -1``) unless
-given a bound, so a compose container may start before zenohd.
+given a bound, so a compose container may start before zenohd. A session that loses its router
+dials it again by itself (``connect/retry``, :data:`RECONNECT_RETRY`) and Zenoh declares its
+queryables, subscribers and liveliness tokens again on the new router, so a restarted router
+(the embedded one or zenohd) finds every service back without any code of the service's own.
 """
 
 from __future__ import annotations
@@ -20,6 +23,12 @@ from shared.security import Credentials, client_settings
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
 
 Mode = Literal["router", "peer", "client"]
+
+#: How a session dials its router again after losing it (Zenoh's own default waits 1 s, then up
+#: to 4 s between attempts). A restarted router is found within about 0.1-1 s of coming up; a
+#: router that stays away costs one TCP attempt a second. An ``extra`` (``--cfg``) setting of
+#: ``connect/retry`` replaces it, as a whole object: Zenoh takes no key below it.
+RECONNECT_RETRY = {"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 2}
 
 
 @dataclass
@@ -67,6 +76,7 @@ def make_config(cfg: ZenohConfig) -> zenoh.Config:
     timeout_ms = -1 if cfg.connect_timeout_secs < 0 else int(cfg.connect_timeout_secs * 1000)
     if cfg.mode == "client" or cfg.connect:
         conf.insert_json5("connect/timeout_ms", json.dumps(timeout_ms))
+        conf.insert_json5("connect/retry", json.dumps(RECONNECT_RETRY))
     settings = dict(cfg.extra)
     if cfg.credentials is not None:
         root_ca = None if cfg.tls_root_ca is None else Path(cfg.tls_root_ca)
