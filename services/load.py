@@ -13,6 +13,7 @@ after; CPU time used by each group while the keys ran (``services/load_report.py
 
 from __future__ import annotations
 
+import importlib.metadata
 import logging
 import multiprocessing
 import os
@@ -105,29 +106,12 @@ def run_load(cfg: LoadConfig) -> dict[str, Any]:
             pids = supervisor.pids()
             with _Echo(ctx, endpoint, replies) as echo_pid:
                 pids["echo"] = echo_pid
-                phases, per_key = _measure(ctx, cfg, loads=loads, endpoint=endpoint, pids=pids)
+                measured, per_key = _measure(ctx, cfg, loads=loads, endpoint=endpoint, pids=pids)
             lost = set(names) - set(supervisor.pids())
             if lost:
                 raise LoadError(f"{sorted(lost)} died under load")
         finally:
             supervisor.stop()
-    report_keys = {}
-    for key in cfg.keys:
-        runs = [
-            load_report.key_run(r, secs=cfg.secs, handler_p50_ms=handlers[key]["p50"] or 0.0)
-            for r in per_key[key]
-        ]
-        everything = [res for r in per_key[key] for res in r]
-        report_keys[key] = {
-            "request_bytes": len(loads[key].requests[0]),
-            "reply_bytes": len(replies[keys.load_echo(key)]),
-            "handler_ms": handlers[key],
-            "runs": runs,
-            "spread": load_report.spread(runs),
-            "total": load_report.key_run(
-                everything, secs=cfg.secs * cfg.runs, handler_p50_ms=handlers[key]["p50"] or 0.0
-            ),
-        }
     return {
         "clients": cfg.clients,
         "secs": cfg.secs,
@@ -135,13 +119,23 @@ def run_load(cfg: LoadConfig) -> dict[str, Any]:
         "machine": {
             "cpus": os.cpu_count(),
             "python": platform.python_version(),
-            "zenoh": zenoh.__version__ if hasattr(zenoh, "__version__") else "",
+            "zenoh": importlib.metadata.version("eclipse-zenoh"),
             "load_before": load_before,
             "load_after": [round(x, 2) for x in os.getloadavg()],
         },
-        "keys": report_keys,
-        "rss_mb": phases["rss"],
-        "cpu_secs": phases["cpu"],
+        "keys": {
+            key: load_report.key_entry(
+                per_key[key],
+                secs=cfg.secs,
+                handler_ms=handlers[key],
+                cpu_secs=measured.cpu[key],
+                service=SERVICE_OF[key],
+                sizes=(len(loads[key].requests[0]), len(replies[keys.load_echo(key)])),
+            )
+            for key in cfg.keys
+        },
+        "rss_mb": measured.rss,
+        "cpu_secs": measured.total_cpu(),
     }
 
 
@@ -198,7 +192,7 @@ def _measure(
     loads: dict[str, Workload],
     endpoint: str,
     pids: dict[str, int],
-) -> tuple[dict[str, Any], dict[str, list[list[PhaseResult]]]]:
+) -> tuple[_Measured, dict[str, list[list[PhaseResult]]]]:
     """Run every phase on ``cfg.clients`` client processes; (memory and CPU, results per key)."""
     plan = [
         Phase(
@@ -228,8 +222,8 @@ def _measure(
         process.start()
     watched = {name: psutil.Process(pid) for name, pid in pids.items()}
     client_procs = [psutil.Process(p.pid) for p in clients]
-    rss: dict[str, dict[str, float]] = {}
-    cpu: dict[str, float] = {name: 0.0 for name in [*watched, "clients", "router"]}
+    measured = _Measured(rss={}, cpu={k: {} for k in cfg.keys})
+    rss = measured.rss
     per_key: dict[str, list[list[PhaseResult]]] = {k: [] for k in cfg.keys}
     me = psutil.Process()
     try:
@@ -244,8 +238,9 @@ def _measure(
             cfg.progress(f"run {run}/{cfg.runs} {phase.key}: {cfg.clients} x {cfg.secs:g} s")
             barrier.wait(BARRIER_SECS)  # go
             results = [_receive(recv, cfg) for recv, _send in pipes]
+            spent = measured.cpu[phase.key]
             for name, used in _cpu(watched, client_procs, me).items():
-                cpu[name] += used - before[name]
+                spent[name] = spent.get(name, 0.0) + used - before[name]
             per_key[phase.key].append(results)
             for name, p in watched.items():
                 mb = p.memory_info().rss / MB
@@ -260,7 +255,23 @@ def _measure(
         entry["growth"] = entry["after"] - entry["before"]
         for name in list(entry):
             entry[name] = round(entry[name], 1)
-    return {"rss": rss, "cpu": {k: round(v, 1) for k, v in cpu.items()}}, per_key
+    return measured, per_key
+
+
+@dataclass
+class _Measured:
+    """Memory of every process (MB: before, after, peak, growth) and CPU seconds per key."""
+
+    rss: dict[str, dict[str, float]]
+    cpu: dict[str, dict[str, float]]
+
+    def total_cpu(self) -> dict[str, float]:
+        """CPU seconds of each process group over every phase."""
+        out: dict[str, float] = {}
+        for spent in self.cpu.values():
+            for name, secs in spent.items():
+                out[name] = out.get(name, 0.0) + secs
+        return {name: round(secs, 1) for name, secs in out.items()}
 
 
 def _receive(recv: Any, cfg: LoadConfig) -> PhaseResult:

@@ -65,6 +65,44 @@ def key_run(
     return out
 
 
+def key_entry(
+    runs: Sequence[Sequence[PhaseResult]],
+    *,
+    secs: float,
+    handler_ms: dict[str, float | None],
+    cpu_secs: dict[str, float],
+    service: str,
+    sizes: tuple[int, int],
+) -> dict[str, Any]:
+    """One key's report: each run, the spread over runs, the total, and where the CPU went.
+
+    ``cpu_ms_per_request`` divides the CPU time the service (and the echo) used while the key ran
+    by the requests it answered: the service's includes the Zenoh work of a query, which the
+    echo's shows alone.
+    """
+    p50 = handler_ms["p50"] or 0.0
+    per_run = [key_run(r, secs=secs, handler_p50_ms=p50) for r in runs]
+    total = key_run([r for run in runs for r in run], secs=secs * len(runs), handler_p50_ms=p50)
+    echo_requests = sum(len(r.echo_ms) + r.echo_errors for run in runs for r in run)
+    return {
+        "request_bytes": sizes[0],
+        "reply_bytes": sizes[1],
+        "handler_ms": handler_ms,
+        "runs": per_run,
+        "spread": spread(per_run),
+        "total": total,
+        "cpu_secs": {name: round(v, 2) for name, v in cpu_secs.items()},
+        "cpu_ms_per_request": {
+            "service": _per(cpu_secs.get(service, 0.0), total["requests"]),
+            "echo": _per(cpu_secs.get("echo", 0.0), echo_requests),
+        },
+    }
+
+
+def _per(secs: float, count: int) -> float | None:
+    return round(1000.0 * secs / count, 3) if count else None
+
+
 SPREAD_FIELDS = {
     "service_p50_ms": ("service_ms", "p50"),
     "service_p99_ms": ("service_ms", "p99"),
@@ -95,36 +133,34 @@ def spread(runs: Sequence[dict[str, Any]]) -> dict[str, dict[str, float] | None]
 
 
 def table(report: dict[str, Any]) -> str:
-    """The report as text: one line per key (medians over runs, [min-max] when several)."""
+    """The report as text: a block per key (medians over runs, [min-max] when several)."""
+    machine = report["machine"]
     lines = [
-        f"imitate load: {report['clients']} clients x {report['secs']:g} s per key, "
-        f"{report['runs']} run(s), {report['machine']['cpus']} CPUs "
-        f"(load {report['machine']['load_before']})",
-        f"{'key':18} {'req/s':>8} {'ok':>7} {'busy':>5} {'err':>4} "
-        f"{'p50 ms':>14} {'p99 ms':>8} {'echo p50':>14} {'echo p99':>8} {'handler':>8} "
-        f"{'ratio':>12} {'-handler':>12}",
+        f"imitate load: {report['clients']} client processes x {report['secs']:g} s per key, "
+        f"{report['runs']} run(s); {machine['cpus']} CPUs, load {machine['load_before']} before, "
+        f"{machine['load_after']} after"
     ]
     for key, entry in report["keys"].items():
-        s, total = entry["spread"], entry["total"]
-        lines.append(
-            f"{key:18} {_m(s['requests_per_s'], 0):>8} {total['ok']:>7} {total['busy']:>5} "
-            f"{total['errors']:>4} {_r(s['service_p50_ms'], 3):>14} "
-            f"{_m(s['service_p99_ms'], 2):>8} "
-            f"{_r(s['raw_echo_p50_ms'], 3):>14} {_m(s['raw_echo_p99_ms'], 2):>8} "
-            f"{entry['handler_ms']['p50']:>8.3f} {_r(s['overhead_p50'], 2):>12} "
-            f"{_r(s['overhead_minus_handler_p50'], 2):>12}"
-        )
+        s, total, cpu = entry["spread"], entry["total"], entry["cpu_ms_per_request"]
+        lines += [
+            f"{key}: {_m(s['requests_per_s'], 0)} requests/s; {total['ok']} ok, "
+            f"{total['busy']} busy, {total['errors']} other errors "
+            f"(request {entry['request_bytes']} B, reply {entry['reply_bytes']} B)",
+            f"  service   p50 {_r(s['service_p50_ms'], 3)} ms, p99 {_r(s['service_p99_ms'], 2)} ms",
+            f"  raw echo  p50 {_r(s['raw_echo_p50_ms'], 3)} ms, "
+            f"p99 {_r(s['raw_echo_p99_ms'], 2)} ms",
+            f"  ratio p50 {_r(s['overhead_p50'], 2)} (goal <= {OVERHEAD_GOAL_P50}); handler alone "
+            f"{entry['handler_ms']['p50']:.3f} ms; ratio without it "
+            f"{_r(s['overhead_minus_handler_p50'], 2)}",
+            f"  CPU per request: service {cpu['service']} ms, echo {cpu['echo']} ms",
+        ]
         if total["first_error"]:
             lines.append(f"  first error: {total['first_error']}")
     for name, rss in report["rss_mb"].items():
         lines.append(
-            f"rss {name}: {rss['before']:.1f} -> {rss['after']:.1f} MB "
+            f"RSS {name}: {rss['before']:.1f} -> {rss['after']:.1f} MB "
             f"(growth {rss['growth']:+.1f} MB, peak seen {rss['peak']:.1f})"
         )
-    lines.append(
-        f"ratio = service p50 / raw echo p50 (goal <= {OVERHEAD_GOAL_P50}); "
-        "-handler = (service p50 - handler p50) / raw echo p50"
-    )
     return "\n".join(lines)
 
 

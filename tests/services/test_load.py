@@ -25,6 +25,8 @@ def _check(report: dict, *, clients: int) -> None:
         assert total["echo_errors"] == 0
         assert total["ok"] > 0 and total["requests"] == total["ok"] + total["busy"]
         assert entry["reply_bytes"] > 0 and entry["handler_ms"]["p50"] is not None
+        assert entry["cpu_ms_per_request"]["service"] > 0
+        assert entry["cpu_ms_per_request"]["echo"] > 0
         for run in entry["runs"]:
             assert run["service_ms"]["p50"] <= run["service_ms"]["p99"]
             assert run["overhead_p50"] is not None
