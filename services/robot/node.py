@@ -21,6 +21,7 @@ from services.robot.command_queryables import RobotHandlers
 from services.robot.config import RobotServiceConfig
 from services.robot.factory import open_robot
 from services.robot.interface import Robot, RobotObservation
+from services.robot.node_router import CommandGate, RouterWatch
 from services.robot.sim.truth import SimTruth
 from shared import keys
 from shared.messages import (
@@ -121,15 +122,22 @@ def run(
     handlers = RobotHandlers()
 
     def build(session: zenoh.Session, runtime: ServiceRuntime) -> Callable[[], None]:
-        runtime.add_queryable(keys.ROBOT_CMD_ARM, ArmCommand, handlers.arm)
-        runtime.add_queryable(keys.ROBOT_CMD_GRIPPER, GripperCommand, handlers.gripper)
-        runtime.add_queryable(keys.ROBOT_CMD_BASE, BaseCommand, handlers.base)
+        # Motion commands are refused while the router is gone; the stop never is.
+        gate = CommandGate()
+        watch = RouterWatch(session, gate, lambda: handlers.stop(StopCommand()))
+        runtime.add_queryable(keys.ROBOT_CMD_ARM, ArmCommand, gate.wrap(handlers.arm))
+        runtime.add_queryable(keys.ROBOT_CMD_GRIPPER, GripperCommand, gate.wrap(handlers.gripper))
+        runtime.add_queryable(keys.ROBOT_CMD_BASE, BaseCommand, gate.wrap(handlers.base))
         runtime.add_queryable(keys.ROBOT_CMD_STOP, StopCommand, handlers.stop, inline=True)
 
         def health(common: Health) -> RobotHealth:
             robot = handlers.robot
             obs = robot.get_observation() if robot is not None else None
-            return robot_health(common, obs, gripper=cfg.robot.gripper)
+            return msgspec.structs.replace(
+                robot_health(common, obs, gripper=cfg.robot.gripper),
+                router_losses=watch.losses,
+                router_outage_secs=watch.last_outage_secs,
+            )
 
         runtime.extend_health(health)
         rec = open_recording(rerun, process="robot")
@@ -160,8 +168,10 @@ def run(
         ]
         for thread in threads:
             thread.start()
+        watch.start()
 
         def cleanup() -> None:
+            watch.close()
             halt.set()
             for thread in threads:
                 thread.join(timeout=3.0)

@@ -57,6 +57,10 @@ class RobotHealth(Health):
     gripper: str = ""
     #: ... and whether the robot has it (None: it has not said).
     has_gripper: bool | None = None
+    #: Times the service lost its Zenoh router and stopped the robot for it.
+    router_losses: int = 0
+    #: How long the last of those losses lasted, seconds (0 before the router came back).
+    router_outage_secs: float = 0.0
 
 
 class CameraFrame(Stamped):
