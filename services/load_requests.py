@@ -88,23 +88,24 @@ def workloads(wanted: Sequence[str], *, seed: int = 0) -> dict[str, Workload]:
     if {keys.SCHEMA_IK, keys.SCHEMA_PATH} & set(wanted):
         description = load_description(None)
         schema = SchemaHandlers(description, SchemaConfig())
-        rng = np.random.default_rng(seed)
         lower, upper = description.lower_rad, description.upper_rad
         centre, half = (lower + upper) / 2, (upper - lower) / 2 * JOINT_SPAN
 
-        def joints() -> Any:
+        def joints(rng: np.random.Generator) -> Any:
             return centre + rng.uniform(-1.0, 1.0, size=len(centre)) * half
 
         def position(q: Any) -> list[float]:
             return [float(v) for v in fk(description, q).as_list()[:3]]
 
         if keys.SCHEMA_IK in wanted:
-            targets = [encode(IkRequest(target=position(joints()))) for _ in range(IK_TARGETS)]
+            # Each key draws from its own generator: its requests do not depend on the others.
+            rng = np.random.default_rng(seed)
+            targets = [encode(IkRequest(target=position(joints(rng)))) for _ in range(IK_TARGETS)]
             out[keys.SCHEMA_IK] = Workload(keys.SCHEMA_IK, targets, schema.ik, IkRequest)
         if keys.SCHEMA_PATH in wanted:
-            paths = []
+            paths, rng = [], np.random.default_rng(seed + 1)
             for _ in range(PATHS):
-                start, end = joints(), joints()
+                start, end = joints(rng), joints(rng)
                 steps = np.linspace(0.0, 1.0, PATH_POINTS)
                 paths.append(
                     encode(PathRequest(path=[position(start + s * (end - start)) for s in steps]))
