@@ -1,7 +1,8 @@
 """``imitate faults …``: faults done to a real stack, and how it came through them.
 
 ``faults kill``: SIGKILL each service of `imitate up` (services/fault_kill.py). ``faults store``:
-SIGKILL the library and the planner inside learns (services/fault_store.py).
+SIGKILL the library and the planner inside learns (services/fault_store.py). ``faults router``:
+SIGKILL the Zenoh router under the stack and restart it (services/fault_router.py).
 """
 
 from __future__ import annotations
@@ -15,11 +16,12 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from services.fault_router_report import add_router_fault
 from shared.config import ConfigError
 
 
 def add_fault_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Add ``imitate faults kill`` and ``imitate faults store``."""
+    """Add ``imitate faults kill``, ``imitate faults store`` and ``imitate faults router``."""
     faults = sub.add_parser("faults", help="faults done to a real stack, and the recovery")
     actions = faults.add_subparsers(title="faults", metavar="FAULT", required=True)
     kill = actions.add_parser(
@@ -38,6 +40,7 @@ def add_fault_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser])
     store.add_argument("--seed", type=int, default=0, help="seed of the kill moments (0)")
     store.add_argument("--json", action="store_true", help="print every run as JSON")
     store.set_defaults(func=_run_store)
+    add_router_fault(actions)
 
 
 def _positive(value: int, flag: str) -> int:
