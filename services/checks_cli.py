@@ -24,6 +24,8 @@ def add_check_commands(
         _add_door_check(sub)
     if {"robot", "schema", "planner", "vision"} <= services:
         _add_exec_check(sub)
+    if {"robot", "schema", "library", "planner"} <= services:
+        _add_fuzz(sub)
     if {"schema", "library"} <= services:
         _add_load(sub)
 
@@ -160,3 +162,31 @@ def _run_load(args: argparse.Namespace) -> int:
         return 1
     print(json.dumps(report, indent=2) if args.json else table(report))
     return 0 if all(k["total"]["errors"] == 0 for k in report["keys"].values()) else 1
+
+
+def _add_fuzz(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    fuzz = sub.add_parser(
+        "fuzz",
+        help="bad input on every queryable: each must refuse it, keep answering, change nothing",
+        description="An embedded router; robot (simulator), schema, library and planner in this "
+        "process. For every queryable of the contract: N seeded bad inputs (malformed JSON, wrong "
+        "types, missing and extra fields, 1e999, empty and oversized payloads, deep nesting, huge "
+        "arrays, unknown names, well-typed but wrong requests), one at a time; prints per key the "
+        "inputs tried, refused with reply_err, accepted, unclear, whether it answered a good "
+        "request after and whether the stores and the robot were left as they were.",
+    )
+    fuzz.add_argument("--examples", type=int, default=1000, help="inputs per queryable")
+    fuzz.add_argument("--seed", type=int, default=0, help="seed of the inputs")
+    fuzz.add_argument("--json", action="store_true", help="print one JSON object instead")
+    fuzz.set_defaults(func=_run_fuzz)
+
+
+def _run_fuzz(args: argparse.Namespace) -> int:
+    from services.fuzz import run_fuzz, summary, table  # the whole stack
+
+    if args.examples < 1:
+        print("fuzz: --examples must be at least 1", file=sys.stderr)
+        return 2
+    reports = run_fuzz(args.examples, seed=args.seed)
+    print(json.dumps(summary(reports), indent=2) if args.json else table(reports))
+    return 0 if all(r.ok for r in reports) else 1

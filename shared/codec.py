@@ -1,7 +1,10 @@
 """The one JSON codec of the contract: typed decoding whose failures become ``reply_err`` payloads.
 
 Every failure to decode or validate a request is a :class:`RequestError` whose message names the
-field that was wrong (msgspec's ``$.path``), so a client learns what to send instead.
+field that was wrong (msgspec's ``$.path``), so a client learns what to send instead. A request is
+also refused before it is decoded when its payload is larger than its key's limit
+(:func:`check_size`) or, on a key that does something, empty (:func:`decode_request`); the limits
+and the rule are docs/architecture.md §3.3.
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ UNREACHABLE = "unreachable"
 NOT_FOUND = "not_found"
 BUSY = "busy"
 INTERNAL = "internal"
+#: A request payload above its key's size limit; refused before it is decoded.
+TOO_LARGE = "too_large"
 
 
 class RequestError(Exception):
@@ -41,10 +46,43 @@ def encode(message: Any) -> bytes:
     return _ENCODER.encode(message)
 
 
+def check_size(size: int, *, max_bytes: int, key: str) -> None:
+    """Refuse a request payload of ``size`` bytes on ``key`` when it is above ``max_bytes``.
+
+    Raises:
+        RequestError: with code ``too_large``, saying the limit.
+    """
+    if size > max_bytes:
+        raise RequestError(
+            TOO_LARGE,
+            f"the request is {size} bytes; {key} takes at most {max_bytes} bytes "
+            f"({_size(max_bytes)}): send a smaller request",
+        )
+
+
+def decode_request(
+    payload: bytes | bytearray | memoryview, message_type: type[T], *, allow_empty: bool
+) -> T:
+    """Decode a request as :func:`decode` does; an empty payload only where ``allow_empty``.
+
+    An empty payload is what a bare ``get`` sends. On a key that moves the robot or changes what
+    a service holds it is refused rather than read as ``{}``: defaults must not make a command.
+
+    Raises:
+        RequestError: with code ``bad_request``.
+    """
+    if not allow_empty and not bytes(payload).strip(_JSON_SPACE):
+        raise RequestError(
+            BAD_REQUEST, f"empty payload; send a JSON object {_describe(message_type)}"
+        )
+    return decode(payload, message_type)
+
+
 def decode(payload: bytes | bytearray | memoryview, message_type: type[T]) -> T:
     """Decode and validate JSON ``payload`` as ``message_type``.
 
-    An empty payload reads as ``{}``, so requests without fields need no body.
+    An empty payload reads as ``{}``, so requests without fields need no body (a request on a
+    key that refuses empty payloads goes through :func:`decode_request`).
 
     Raises:
         RequestError: with code ``bad_request`` and a message naming the wrong field.
@@ -60,6 +98,10 @@ def decode(payload: bytes | bytearray | memoryview, message_type: type[T]) -> T:
         raise RequestError(
             BAD_REQUEST, f"{exc}; send a JSON object (NaN and Infinity are not JSON numbers)"
         ) from exc
+    except RecursionError as exc:  # msgspec's depth guard where a field takes any JSON value
+        raise RequestError(
+            BAD_REQUEST, f"JSON nested too deeply (expected {_describe(message_type)})"
+        ) from exc
 
 
 def error_payload(code: str, message: str) -> bytes:
@@ -74,6 +116,13 @@ def decode_error(payload: bytes | bytearray | memoryview) -> ErrorReply:
     except (msgspec.ValidationError, msgspec.DecodeError):
         text = bytes(payload).decode("utf-8", errors="replace")
         return ErrorReply(error=INTERNAL, message=text)
+
+
+_JSON_SPACE = b" \t\r\n"
+
+
+def _size(n_bytes: int) -> str:
+    return f"{n_bytes / (1 << 20):g} MiB" if n_bytes >= 1 << 20 else f"{n_bytes / 1024:g} KiB"
 
 
 def _describe(message_type: type[Any]) -> str:

@@ -23,7 +23,16 @@ import msgspec
 import zenoh
 
 from shared import __version__, keys
-from shared.codec import BUSY, INTERNAL, RequestError, decode, encode
+from shared.codec import (
+    BUSY,
+    INTERNAL,
+    RequestError,
+    check_size,
+    decode,
+    decode_request,
+    encode,
+)
+from shared.limits import MAX_REQUEST_BYTES
 from shared.messages.common import BufferStats, Empty, Health
 
 log = logging.getLogger(__name__)
@@ -85,6 +94,8 @@ class ServiceRuntime:
         *,
         inline: bool = False,
         with_key: bool = False,
+        allow_empty: bool = False,
+        max_bytes: int = MAX_REQUEST_BYTES,
     ) -> None:
         """Answer ``key`` with ``handler(request)``, its return value encoded as JSON.
 
@@ -92,6 +103,9 @@ class ServiceRuntime:
         exception is answered as ``internal`` and logged, and the service goes on.
         ``inline`` runs the handler on Zenoh's thread (for trivial, non-blocking handlers);
         ``with_key`` calls ``handler(request, key)`` with the query's key (for wildcard keys).
+        A payload above ``max_bytes`` is refused (``too_large``) before it is read; an empty
+        payload is refused unless ``allow_empty`` (set on keys that only read, and on
+        ``robot/cmd/stop``), so that a bare ``get`` never becomes a command of defaults.
         """
         call: Callable[[Any, str], Any] = (
             handler if with_key else (lambda request, _key: handler(request))  # type: ignore[assignment, call-arg]
@@ -101,9 +115,14 @@ class ServiceRuntime:
         # distinct reply per service instead of replies merged under the query's key.
         reply_key = None if "*" in key else key
 
+        def read(payload: zenoh.ZBytes | None) -> Any:
+            check_size(0 if payload is None else len(payload), max_bytes=max_bytes, key=key)
+            data = b"" if payload is None else payload.to_bytes()
+            return decode_request(data, request_type, allow_empty=allow_empty)
+
         def on_query(query: zenoh.Query) -> None:
             if inline:
-                self._answer(query, request_type, call, reply_key=reply_key)
+                self._answer(query, read, call, reply_key=reply_key)
                 return
             if not self._slots.acquire(blocking=False):
                 with query:
@@ -114,9 +133,7 @@ class ServiceRuntime:
                     )
                 return
             try:
-                self._pool.submit(
-                    self._answer_and_release, query, request_type, call, reply_key=reply_key
-                )
+                self._pool.submit(self._answer_and_release, query, read, call, reply_key=reply_key)
             except RuntimeError:  # the pool is shut down: the service is stopping
                 self._slots.release()
                 with query:
@@ -147,7 +164,11 @@ class ServiceRuntime:
         """Declare the health queryable and the liveliness token: the service is up."""
         health_key = keys.health(self.service)
         self.add_queryable(
-            health_key, Empty, lambda _req: self._extend_health(self.health()), inline=True
+            health_key,
+            Empty,
+            lambda _req: self._extend_health(self.health()),
+            inline=True,
+            allow_empty=True,
         )
         self._token = self.session.liveliness().declare_token(keys.health(self.service))
 
@@ -180,17 +201,17 @@ class ServiceRuntime:
     def _answer_and_release(
         self,
         query: zenoh.Query,
-        request_type: type[Any],
+        read: Callable[[zenoh.ZBytes | None], Any],
         handler: Callable[[Any, str], Any],
         *,
         reply_key: str | None,
     ) -> None:
-        self._answer(query, request_type, handler, reply_key=reply_key, done=self._slots.release)
+        self._answer(query, read, handler, reply_key=reply_key, done=self._slots.release)
 
     def _answer(
         self,
         query: zenoh.Query,
-        request_type: type[Any],
+        read: Callable[[zenoh.ZBytes | None], Any],
         handler: Callable[[Any, str], Any],
         *,
         reply_key: str | None = None,
@@ -199,7 +220,7 @@ class ServiceRuntime:
         key = str(query.key_expr)
         with query:
             try:
-                ok, body = True, self._run(query, request_type, handler)
+                ok, body = True, self._run(query, read, handler)
             except RequestError as exc:
                 ok, body = False, exc.payload()
             finally:
@@ -214,11 +235,13 @@ class ServiceRuntime:
                 query.reply_err(body, encoding=zenoh.Encoding.APPLICATION_JSON)
 
     def _run(
-        self, query: zenoh.Query, request_type: type[Any], handler: Callable[[Any, str], Any]
+        self,
+        query: zenoh.Query,
+        read: Callable[[zenoh.ZBytes | None], Any],
+        handler: Callable[[Any, str], Any],
     ) -> bytes:
         try:
-            payload = query.payload.to_bytes() if query.payload is not None else b""
-            return encode(handler(decode(payload, request_type), str(query.key_expr)))
+            return encode(handler(read(query.payload), str(query.key_expr)))
         except RequestError:
             raise
         except Exception as exc:  # nothing a client sends may stop the service

@@ -22,6 +22,7 @@ from services.library.library import Library
 from shared import keys
 from shared.config import with_db_in
 from shared.inbox import subscribe_typed
+from shared.limits import BULK_REQUEST_BYTES, IMPORT_REQUEST_BYTES
 from shared.messages import (
     ClassifyRequest,
     Empty,
@@ -68,18 +69,31 @@ def run(
         events = Publisher(session, keys.LIBRARY_EVENTS, reliable=True)
         emit = _emitter(events, rec)
         handlers = LibraryHandlers(library, emit=emit, memory_size=cfg.segmentation.memory_size)
-        runtime.add_queryable(keys.LIBRARY_CLASSIFY, ClassifyRequest, handlers.classify)
-        runtime.add_queryable(keys.LIBRARY_LEARN, LearnRequest, handlers.learn)
-        runtime.add_queryable(keys.LIBRARY_TEMPLATES, TemplatesRequest, handlers.templates)
+        bulk = BULK_REQUEST_BYTES
+        # Keys that only read take an empty payload as {}; learn and import refuse it.
+        runtime.add_queryable(
+            keys.LIBRARY_CLASSIFY,
+            ClassifyRequest,
+            handlers.classify,
+            allow_empty=True,
+            max_bytes=bulk,
+        )
+        runtime.add_queryable(keys.LIBRARY_LEARN, LearnRequest, handlers.learn, max_bytes=bulk)
+        runtime.add_queryable(
+            keys.LIBRARY_TEMPLATES, TemplatesRequest, handlers.templates, allow_empty=True
+        )
         runtime.add_queryable(
             keys.library_template("*"),
             Empty,
             lambda _request, key: handlers.templates(TemplatesRequest(), label=key.rsplit("/")[-1]),
             with_key=True,
+            allow_empty=True,
         )
-        runtime.add_queryable(keys.LIBRARY_RECALL, RecallRequest, handlers.recall)
-        runtime.add_queryable(keys.LIBRARY_EXPORT, Empty, handlers.export)
-        runtime.add_queryable(keys.LIBRARY_IMPORT, ImportRequest, handlers.import_)
+        runtime.add_queryable(keys.LIBRARY_RECALL, RecallRequest, handlers.recall, allow_empty=True)
+        runtime.add_queryable(keys.LIBRARY_EXPORT, Empty, handlers.export, allow_empty=True)
+        runtime.add_queryable(
+            keys.LIBRARY_IMPORT, ImportRequest, handlers.import_, max_bytes=IMPORT_REQUEST_BYTES
+        )
         subscriber = subscribe_typed(
             session,
             keys.PERCEPT_TARGET,

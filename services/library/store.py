@@ -15,11 +15,13 @@ import json
 import sqlite3
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
+import msgspec
 import numpy as np
 
 from services.library.templates import Template
+from shared.messages.common import Finite, Label
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS templates (
@@ -145,21 +147,49 @@ def templates_to_json(templates: Iterable[Template], *, settings: dict[str, Any]
 def templates_from_json(text: str, *, settings: dict[str, Any]) -> list[Template]:
     """Parse :func:`templates_to_json` output.
 
+    The text comes from a client (``library/import``), so it is decoded as strictly as a request:
+    every number finite and bounded, every label a contract label, no NaN, nothing so deeply
+    nested that parsing it would exhaust the stack.
+
     Raises:
         ValueError: not this format, or made with other feature settings.
     """
-    doc = json.loads(text)
-    if not isinstance(doc, dict) or doc.get("format") != JSON_FORMAT:
+    try:
+        doc = msgspec.json.decode(text, type=_Export)
+    except (msgspec.DecodeError, msgspec.ValidationError) as exc:
+        raise ValueError(f"not an {JSON_FORMAT} document: {exc}") from exc
+    except RecursionError as exc:  # msgspec's depth guard, in ``settings`` (any JSON)
+        raise ValueError(f"not an {JSON_FORMAT} document: nested too deeply") from exc
+    if doc.format != JSON_FORMAT:
         raise ValueError(f"not an {JSON_FORMAT} document")
-    if doc.get("settings") != json.loads(json.dumps(settings)):
-        raise ValueError(f"templates made with settings {doc.get('settings')}, not {settings}")
+    if doc.settings != json.loads(json.dumps(settings)):
+        raise ValueError(f"templates made with settings {doc.settings}, not {settings}")
     out = []
-    for item in doc["templates"]:
-        mean = np.asarray(item["position_mean"], dtype=np.float64).reshape(-1, 2)
-        sums = np.asarray(item["angle_sum"], dtype=np.float64).reshape(-1, 2)
-        m2p = np.asarray(item["position_m2"], dtype=np.float64)
-        m2a = np.asarray(item["angle_m2"], dtype=np.float64)
-        if not len(mean) == len(sums) == len(m2p) == len(m2a) >= 1 or int(item["samples"]) < 1:
-            raise ValueError(f"template {item.get('label')!r} has inconsistent clusters")
-        out.append(Template(str(item["label"]), int(item["samples"]), mean, sums, m2p, m2a))
+    for item in doc.templates:
+        mean = np.asarray(item.position_mean, dtype=np.float64).reshape(-1, 2)
+        sums = np.asarray(item.angle_sum, dtype=np.float64).reshape(-1, 2)
+        m2p = np.asarray(item.position_m2, dtype=np.float64)
+        m2a = np.asarray(item.angle_m2, dtype=np.float64)
+        if not len(mean) == len(sums) == len(m2p) == len(m2a) >= 1:
+            raise ValueError(f"template {item.label!r} has inconsistent clusters")
+        out.append(Template(item.label, item.samples, mean, sums, m2p, m2a))
     return out
+
+
+_Pair = Annotated[list[Finite], msgspec.Meta(min_length=2, max_length=2)]
+
+
+class _ExportedTemplate(msgspec.Struct):
+    label: Label
+    samples: Annotated[int, msgspec.Meta(ge=1)]
+    position_mean: list[_Pair]
+    angle_sum: list[_Pair]
+    position_m2: list[Finite]
+    angle_m2: list[Finite]
+
+
+class _Export(msgspec.Struct):
+    # Defaults, so that a document of another kind is told it is not this format.
+    format: str = ""
+    settings: dict[str, Any] = msgspec.field(default_factory=dict)
+    templates: list[_ExportedTemplate] = msgspec.field(default_factory=list)

@@ -32,6 +32,7 @@ from services.planner.store import ActionStore
 from services.planner.watched import WatchedHistory
 from shared import keys
 from shared.config import with_db_in
+from shared.limits import BULK_REQUEST_BYTES, IMPORT_REQUEST_BYTES
 from shared.messages import (
     ActionLearnRequest,
     ActionsImportRequest,
@@ -161,18 +162,27 @@ def run(
 
 
 def _declare(runtime: ServiceRuntime, handlers: PlannerHandlers) -> None:
-    runtime.add_queryable(keys.ACTIONS_PLAN, PlanRequest, handlers.plan)
-    runtime.add_queryable(keys.ACTIONS_LEARN, ActionLearnRequest, handlers.learn)
+    # Keys that only read take an empty payload as {}; learn, execute and import refuse it.
+    runtime.add_queryable(keys.ACTIONS_PLAN, PlanRequest, handlers.plan, allow_empty=True)
+    runtime.add_queryable(
+        keys.ACTIONS_LEARN, ActionLearnRequest, handlers.learn, max_bytes=BULK_REQUEST_BYTES
+    )
     runtime.add_queryable(keys.ACTIONS_EXECUTE, ExecuteRequest, handlers.execute)
-    runtime.add_queryable(keys.ACTIONS_COMPLEX, Empty, handlers.list_complex)
+    runtime.add_queryable(keys.ACTIONS_COMPLEX, Empty, handlers.list_complex, allow_empty=True)
     runtime.add_queryable(
         keys.actions_complex("*"),
         Empty,
         lambda _request, key: handlers.get_complex(key.rsplit("/", 1)[-1]),
         with_key=True,
+        allow_empty=True,
     )
-    runtime.add_queryable(keys.ACTIONS_EXPORT, Empty, handlers.export)
-    runtime.add_queryable(keys.ACTIONS_IMPORT, ActionsImportRequest, handlers.import_)
+    runtime.add_queryable(keys.ACTIONS_EXPORT, Empty, handlers.export, allow_empty=True)
+    runtime.add_queryable(
+        keys.ACTIONS_IMPORT,
+        ActionsImportRequest,
+        handlers.import_,
+        max_bytes=IMPORT_REQUEST_BYTES,
+    )
 
 
 def _robot_runner(

@@ -105,6 +105,8 @@ def from_json(text: str) -> list[ComplexAction]:
         doc = msgspec.json.decode(text, type=_Export)
     except (msgspec.DecodeError, msgspec.ValidationError) as exc:
         raise ValueError(f"not an {JSON_FORMAT} document: {exc}") from exc
+    except RecursionError as exc:  # msgspec skips an unknown field's value by recursing into it
+        raise ValueError(f"not an {JSON_FORMAT} document: nested too deeply") from exc
     if doc.format != JSON_FORMAT:
         raise ValueError(f"not an {JSON_FORMAT} document (format {doc.format!r})")
     return doc.actions

@@ -82,7 +82,7 @@ class RobotHandlers:
     def base(self, request: BaseCommand) -> BaseCommanded:
         """``robot/cmd/base``: velocities, clamped to the speed limits."""
         robot = self._need()
-        asked = actions.BaseCommand(request.v_mps, request.omega_radps)
+        asked = actions.BaseCommand(request.v_mps or 0.0, request.omega_radps or 0.0)
         sent = self._call(lambda: robot.send_action(asked))
         assert isinstance(sent, actions.BaseCommand)
         clamped = not (

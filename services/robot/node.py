@@ -128,7 +128,10 @@ def run(
         runtime.add_queryable(keys.ROBOT_CMD_ARM, ArmCommand, gate.wrap(handlers.arm))
         runtime.add_queryable(keys.ROBOT_CMD_GRIPPER, GripperCommand, gate.wrap(handlers.gripper))
         runtime.add_queryable(keys.ROBOT_CMD_BASE, BaseCommand, gate.wrap(handlers.base))
-        runtime.add_queryable(keys.ROBOT_CMD_STOP, StopCommand, handlers.stop, inline=True)
+        # An empty stop stops: whoever reaches for the stop must not be refused for a body.
+        runtime.add_queryable(
+            keys.ROBOT_CMD_STOP, StopCommand, handlers.stop, inline=True, allow_empty=True
+        )
 
         def health(common: Health) -> RobotHealth:
             robot = handlers.robot

@@ -23,6 +23,7 @@ from services.schema.loader import load_description
 from shared import keys
 from shared.codec import encode
 from shared.inbox import subscribe_typed
+from shared.limits import BULK_REQUEST_BYTES
 from shared.messages import (
     ArmCommand,
     Empty,
@@ -59,10 +60,17 @@ def run(
     on_solved = _view(rec, description)
 
     def build(session: zenoh.Session, runtime: ServiceRuntime) -> Callable[[], None]:
-        runtime.add_queryable(keys.SCHEMA_INFO, Empty, handlers.info, inline=True)
-        runtime.add_queryable(keys.SCHEMA_FK, FkRequest, handlers.fk)
-        runtime.add_queryable(keys.SCHEMA_IK, IkRequest, handlers.ik)
-        runtime.add_queryable(keys.SCHEMA_PATH, PathRequest, handlers.path)
+        runtime.add_queryable(keys.SCHEMA_INFO, Empty, handlers.info, inline=True, allow_empty=True)
+        # They only read: an empty payload is {}, and the type says what is missing.
+        runtime.add_queryable(keys.SCHEMA_FK, FkRequest, handlers.fk, allow_empty=True)
+        runtime.add_queryable(keys.SCHEMA_IK, IkRequest, handlers.ik, allow_empty=True)
+        runtime.add_queryable(
+            keys.SCHEMA_PATH,
+            PathRequest,
+            handlers.path,
+            allow_empty=True,
+            max_bytes=BULK_REQUEST_BYTES,
+        )
         if rec is not None:
             runtime.watch_buffer(rec.stats)
         if not follow:

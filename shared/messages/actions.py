@@ -11,14 +11,20 @@ from typing import Annotated, Literal
 
 import msgspec
 
+from shared.limits import IMPORT_REQUEST_BYTES
 from shared.messages.common import Finite, Label, Message, Request, Stamped, UnixTime
 
 #: ``object.property`` in lower-case identifiers, e.g. ``fridge_handle.door``, ``agent.gripper``.
 StateName = Annotated[
     str, msgspec.Meta(max_length=64, pattern=r"^[a-z][a-z0-9_]*\.[a-z][a-z0-9_]*$")
 ]
-#: A value a client may send: a boolean, a finite number or a short word.
-WireValue = bool | int | Finite | Annotated[str, msgspec.Meta(min_length=1, max_length=64)]
+#: A value a client may send: a boolean, a number within Finite's bounds or a short word.
+WireValue = (
+    bool
+    | Annotated[int, msgspec.Meta(ge=-1_000_000_000, le=1_000_000_000)]
+    | Finite
+    | Annotated[str, msgspec.Meta(min_length=1, max_length=64)]
+)
 #: One snapshot: at most 512 values.
 State = Annotated[dict[StateName, WireValue], msgspec.Meta(max_length=512)]
 #: Object instances and their machine types, for names that do not give their type.
@@ -175,7 +181,8 @@ class ActionsExportReply(Message):
 class ActionsImportRequest(Request):
     """``actions/import``: complex actions from ``actions/export``."""
 
-    json: Annotated[str, msgspec.Meta(max_length=16_000_000)]
+    #: Under the key's payload limit anyway; the bound says so where the type is read.
+    json: Annotated[str, msgspec.Meta(max_length=IMPORT_REQUEST_BYTES)]
     replace: bool = False
 
 

@@ -10,6 +10,7 @@ from typing import Annotated
 
 import msgspec
 
+from shared.limits import IMPORT_REQUEST_BYTES
 from shared.messages.common import Finite, Label, Message, Request, Stamped
 
 Point = Annotated[list[Finite], msgspec.Meta(min_length=2, max_length=3)]
@@ -138,7 +139,7 @@ class ExportReply(Message):
 class ImportRequest(Request):
     """``library/import`` request: templates from ``library/export``."""
 
-    json: Annotated[str, msgspec.Meta(min_length=2)]
+    json: Annotated[str, msgspec.Meta(min_length=2, max_length=IMPORT_REQUEST_BYTES)]
     #: Replace the library instead of adding to it.
     replace: bool = False
 

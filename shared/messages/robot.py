@@ -116,10 +116,19 @@ class GripperCommanded(Message):
 
 
 class BaseCommand(Request):
-    """``robot/cmd/base``: translational and rotational velocity of the base."""
+    """``robot/cmd/base``: translational and rotational velocity of the base.
 
-    v_mps: Finite = 0.0
-    omega_radps: Finite = 0.0
+    At least one of the two: ``{}`` says nothing, so it is refused rather than read as a stop.
+    """
+
+    #: Forward speed, m/s; 0 when only ``omega_radps`` is given.
+    v_mps: Finite | None = None
+    #: Turn rate, rad/s (left positive); 0 when only ``v_mps`` is given.
+    omega_radps: Finite | None = None
+
+    def __post_init__(self) -> None:
+        if self.v_mps is None and self.omega_radps is None:
+            raise ValueError("send 'v_mps' (m/s) and/or 'omega_radps' (rad/s)")
 
 
 class BaseCommanded(Message):

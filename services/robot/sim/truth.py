@@ -12,7 +12,30 @@ from __future__ import annotations
 import threading
 
 from services.robot.interface import Robot
+from services.robot.protocol.arcos import Cmd
+from services.robot.sim.in_process import SimRobot
 from services.robot.sim.world import Pose2, World
+
+#: What the command keys make the driver send: motion of the base, arm and gripper, and the stops.
+MOTION_COMMANDS = frozenset(
+    {
+        Cmd.VEL,
+        Cmd.RVEL,
+        Cmd.VEL2,
+        Cmd.MOVE,
+        Cmd.ROTATE,
+        Cmd.HEAD,
+        Cmd.DHEAD,
+        Cmd.DCHEAD,
+        Cmd.E_STOP,
+        Cmd.GRIPPER,
+        Cmd.GRIPPERVAL,
+        Cmd.ARM_POS,
+        Cmd.ARM_HOME,
+        Cmd.ARM_PARK,
+        Cmd.ARM_STOP,
+    }
+)
 
 
 class SimTruth:
@@ -50,3 +73,17 @@ class SimTruth:
         """The fridge door's opening angle, radians (0 = shut), or None without a world."""
         view = self.world()
         return None if view is None else view[0].door_angle_rad
+
+    def commands(self) -> list[int] | None:
+        """The ARCOS commands that move (or stop) the base, arm or gripper received, oldest first.
+
+        What a test reads to see that a request moved nothing: a driver at rest sends only the
+        keep-alive, and on a reconnect only its session's settings, none of these. None unless
+        the robot is the in-process simulator (``robot_type = "sim"``).
+        """
+        with self._lock:
+            robot = self._robot
+        if not isinstance(robot, SimRobot):
+            return None
+        with robot.sim_lock:
+            return [c.cmd for _t, c in robot.sim.log if c.cmd in MOTION_COMMANDS]

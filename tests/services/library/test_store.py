@@ -72,6 +72,29 @@ def test_json_from_other_settings_or_garbage_is_refused(letters5):
         templates_from_json(json.dumps(doc), settings=doc["settings"])
 
 
+@pytest.mark.parametrize(
+    ("change", "needle"),
+    [
+        (lambda t: t.replace('"samples": 1', '"samples": 1e999', 1), "samples"),
+        (lambda t: t.replace('"samples": 1', '"samples": 0', 1), "samples"),
+        (lambda t: t[:-1] + ', "x": NaN}', "malformed"),
+        (lambda t: t.replace('"label": "a"', '"label": "a/b"', 1), "label"),
+        (
+            lambda t: t[:-1] + ', "settings": {"a": ' + "[" * 100_000 + "]" * 100_000 + "}}",
+            "deeply",
+        ),
+    ],
+)
+def test_an_export_is_read_as_strictly_as_a_request(letters5, change, needle):
+    # The text comes from a client (library/import): a non-finite or NaN statistic, a label no
+    # key can name, nesting that exhausts the stack must be refused, never stored.
+    lib = Library()
+    lib.learn(letters5[0].points, "a")
+    text = lib.export_json()
+    with pytest.raises(ValueError, match=needle):
+        templates_from_json(change(text), settings=json.loads(text)["settings"])
+
+
 def test_a_database_made_with_other_settings_is_refused(tmp_path, letters5):
     cfg = LibraryConfig(db_path=str(tmp_path / "lib.sqlite"))
     lib = Library(cfg)

@@ -47,6 +47,9 @@ def test_export_and_import_round_trip():
         "[]",
         '{"format": "other"}',
         '{"format": "imitate-complex-actions/1", "actions": [{"name": 1}]}',
+        # An unknown field is skipped by recursing into it: deep enough, that exhausts the stack.
+        '{"format": "imitate-complex-actions/1", "x": ' + "[" * 100_000 + "]" * 100_000 + "}",
+        '{"format": "imitate-complex-actions/1", "actions": [], "x": NaN}',
     ],
 )
 def test_import_refuses_what_is_not_an_export(text):
