@@ -10,9 +10,10 @@ is this process (over Zenoh, as the planner would be). Each run:
 2. the router is SIGKILLed; measured: until the stop (E_STOP) reached the robot, and until the
    base stood and no joint moved;
 3. during the outage (``outage_secs``) the commander keeps asking ``robot/cmd/base``;
-4. the router starts again on the same endpoint; measured from when it was open, per service:
-   until its ``health/<name>`` token was back and until ``health/<name>`` answered; until
-   ``robot/state`` flowed again;
+4. the router starts again on the same endpoint; measured from when it was open, by a client
+   that connects then: per service until its ``health/<name>`` token was back and until
+   ``health/<name>`` answered, until ``robot/state`` flowed again; and until the long-lived
+   client (connected through the outage, as the services were) saw ``health/robot`` again;
 5. nothing may have moved the robot after its stop (no command from before or during the
    outage is acted on), no service may have been restarted, and ``health/robot`` counts the loss.
 
@@ -63,11 +64,15 @@ class RouterRun:
     stop_secs: float | None
     #: Kill -> the base standing and no joint moving (truth).
     at_rest_secs: float | None
-    #: Router open again -> each service's token back, and its health queryable answering.
+    #: Router open again -> each service's token back, and its health queryable answering, as
+    #: a client that connects once the router is open sees them.
     token_back_secs: dict[str, float | None]
     answering_secs: dict[str, float | None]
-    #: Router open again -> the first ``robot/state`` after.
+    #: Router open again -> the first ``robot/state`` after, to that client.
     state_back_secs: float | None
+    #: Router open again -> a client that was connected through the outage (as every service
+    #: was) sees ``health/robot`` again: its own reconnection on the same schedule.
+    client_back_secs: float | None
     #: Motion commands the robot got after its stop (none is the outcome).
     moved_after_stop: list[str]
     #: Services whose process changed during the run (a restart hides a failure).
@@ -76,7 +81,12 @@ class RouterRun:
     @property
     def ok(self) -> bool:
         """The robot stopped, every service came back by itself, nothing moved after the stop."""
-        back = [*self.token_back_secs.values(), *self.answering_secs.values()]
+        back = [
+            *self.token_back_secs.values(),
+            *self.answering_secs.values(),
+            self.state_back_secs,
+            self.client_back_secs,
+        ]
         return (
             self.stop_secs is not None
             and self.at_rest_secs is not None
@@ -173,9 +183,17 @@ def _one_run(stack: _Stack, *, outage_secs: float) -> RouterRun:
     finally:
         commander.stop()
     opened = router.start()
-    token_back = {n: _back(partial(arrivals.token_since, n, opened), opened) for n in names}
-    answering = _answering(session, names, opened)
-    state_back = _back(partial(arrivals.state_since, opened), opened)
+    # A client that connects now sees each service as soon as that service is back; the
+    # long-lived session lived through the outage as the services did, and comes back as they do.
+    with open_session(client_config(router.listen, timeout_secs=10)) as fresh:
+        seen = Arrivals(fresh)
+        try:
+            token_back = {n: _back(partial(seen.token_since, n, opened), opened) for n in names}
+            answering = _answering(fresh, names, opened)
+            state_back = _back(partial(seen.state_since, opened), opened)
+        finally:
+            seen.close()
+    client_back = _back(partial(arrivals.token_since, "robot", opened), opened)
     time.sleep(QUIET_SECS)  # a replayed command would come now, if any were kept
     return RouterRun(
         stop_secs=None if stop_sim is None or stopped_sim is None else stopped_sim - killed_sim,
@@ -183,6 +201,7 @@ def _one_run(stack: _Stack, *, outage_secs: float) -> RouterRun:
         token_back_secs=token_back,
         answering_secs=answering,
         state_back_secs=state_back,
+        client_back_secs=client_back,
         moved_after_stop=[] if stopped_sim is None else sim.motion_after(stopped_sim),
         restarted=sorted(n for n, pid in _pids(session, names).items() if pids.get(n) != pid),
     )

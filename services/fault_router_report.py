@@ -74,6 +74,7 @@ def report(runs: list[RouterRun]) -> dict[str, Any]:
             "stop_secs": _spread([r.stop_secs for r in runs]),
             "at_rest_secs": _spread([r.at_rest_secs for r in runs]),
             "state_back_secs": _spread([r.state_back_secs for r in runs]),
+            "client_back_secs": _spread([r.client_back_secs for r in runs]),
             "token_back_secs": {n: _spread([r.token_back_secs[n] for r in runs]) for n in names},
             "answering_secs": {n: _spread([r.answering_secs[n] for r in runs]) for n in names},
         },
@@ -94,6 +95,7 @@ def table(result: dict[str, Any]) -> str:
         f"  {'kill -> stop (E_STOP) at the robot':40} {_cell(s['stop_secs']):>15}",
         f"  {'kill -> base and arm at rest':40} {_cell(s['at_rest_secs']):>15}",
         f"  {'router back -> robot/state again':40} {_cell(s['state_back_secs']):>15}",
+        f"  {'router back -> a client of before back':40} {_cell(s['client_back_secs']):>15}",
         f"  {'router back -> service':24} {'token back':>15} {'answering':>15}",
     ]
     for name in s["token_back_secs"]:

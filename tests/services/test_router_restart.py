@@ -24,7 +24,7 @@ def _check(runs, names):
         # The stop reached the robot at once, long before the base watchdog's 0.5 s.
         assert run.stop_secs is not None and run.stop_secs < 0.4
         assert set(run.token_back_secs) == set(run.answering_secs) == set(names)
-        assert run.state_back_secs is not None
+        assert run.state_back_secs is not None and run.client_back_secs is not None
 
 
 def test_services_come_back_by_themselves_and_the_robot_stays_stopped_meanwhile():
@@ -40,7 +40,7 @@ def test_every_service_comes_back_after_each_of_three_restarts():
 
 def test_the_report_gives_median_and_max_and_says_never_for_what_never_came():
     def run(stop, answer):
-        return RouterRun(stop, 0.02, {"robot": 0.3}, {"robot": answer}, 0.35, [])
+        return RouterRun(stop, 0.02, {"robot": 0.3}, {"robot": answer}, 0.35, 0.4, [])
 
     result = report([run(0.01, 0.3), run(0.03, 0.5), run(0.02, None)])
     summary = result["summary"]
@@ -48,4 +48,6 @@ def test_the_report_gives_median_and_max_and_says_never_for_what_never_came():
     assert summary["stop_secs"] == {"median": 0.02, "max": 0.03}
     assert summary["answering_secs"]["robot"] == {"median": None, "max": None}
     assert "never" in table(result) and "run 3 FAILED" in table(result)
-    assert not RouterRun(0.01, 0.02, {}, {}, 0.3, ["VEL"]).ok
+    assert RouterRun(0.01, 0.02, {}, {}, 0.3, 0.4, []).ok
+    assert not RouterRun(0.01, 0.02, {}, {}, 0.3, 0.4, ["VEL"]).ok
+    assert not RouterRun(0.01, 0.02, {}, {}, 0.3, None, []).ok
