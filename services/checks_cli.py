@@ -13,6 +13,8 @@ import math
 import sys
 from pathlib import Path
 
+from shared.cli import seed_list
+
 
 def add_check_commands(
     sub: argparse._SubParsersAction[argparse.ArgumentParser], services: set[str]
@@ -57,7 +59,9 @@ def _add_door_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "what it watched); with --replay the percepts are recorded and played back into a "
         "fresh planner, which learns them again. Prints the learnt steps per seed as JSON.",
     )
-    check.add_argument("--seeds", default="0", help="comma-separated scene seeds (default 0)")
+    check.add_argument(
+        "--seeds", type=seed_list, default=[0], help="scene seeds, e.g. 0-4 or 0,3 (default 0)"
+    )
     check.add_argument("--replay", action="store_true", help="also learn from a recording")
     check.set_defaults(func=_run_door_check)
 
@@ -69,7 +73,7 @@ def _run_door_check(args: argparse.Namespace) -> int:
 
     runs = []
     with tempfile.TemporaryDirectory(prefix="door-check-") as tmp:
-        for seed in (int(s) for s in args.seeds.split(",")):
+        for seed in args.seeds:
             path = Path(tmp) / f"door-{seed}.jsonl" if args.replay else None
             runs.append(run_door(seed, replay_to=path))
     result = summary(runs)
@@ -86,7 +90,9 @@ def _add_exec_check(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "per run: outcome, the door's true final angle, time to open, retries, re-plans, frames "
         "to the handle's first sighting, reason.",
     )
-    check.add_argument("--seeds", default="0,1,2", help="comma-separated simulator seeds")
+    check.add_argument(
+        "--seeds", type=seed_list, default=[0, 1, 2], help="simulator seeds, e.g. 0-2 (0,1,2)"
+    )
     check.add_argument(
         "--fault", default="none", help="none, a fault name, or all (see services.exec_check)"
     )
@@ -108,7 +114,7 @@ def _run_exec_check(args: argparse.Namespace) -> int:
     if any(f not in FAULTS for f in faults):
         print(f"exec-check: --fault takes all or some of {', '.join(FAULTS)}", file=sys.stderr)
         return 2
-    seeds = [int(s) for s in args.seeds.split(",")]
+    seeds = args.seeds
     if not math.isfinite(args.turn_deg):
         print("exec-check: --turn-deg must be a finite number of degrees", file=sys.stderr)
         return 2

@@ -125,3 +125,28 @@ def setup_logging(level: str, *, service: str) -> None:
         level=getattr(logging, level.upper(), logging.INFO),
         format=f"%(asctime)s {service} %(levelname)s %(name)s: %(message)s",
     )
+
+
+def parse_seeds(text: str) -> list[int]:
+    """Seeds from ``"0-4"``, ``"0,2,5"`` or a mix (``"0-2,7"``); each at most once, in order.
+
+    Raises:
+        ValueError: not of that form, or a range that runs backwards.
+    """
+    seeds: list[int] = []
+    for part in (p.strip() for p in text.split(",")):
+        low, dash, high = part.partition("-")
+        first, last = int(low), int(high) if dash else int(low)
+        if last < first:
+            raise ValueError(f"seed range {part!r} runs backwards")
+        seeds.extend(s for s in range(first, last + 1) if s not in seeds)
+    return seeds
+
+
+def seed_list(text: str) -> list[int]:
+    """`parse_seeds` as an argparse ``type``: a bad list is a usage error, not a traceback."""
+    try:
+        return parse_seeds(text)
+    except ValueError as exc:
+        message = f"{text!r}: give seeds as 0-4, 0,3,7 or 0-2,7 ({exc})"
+        raise argparse.ArgumentTypeError(message) from exc

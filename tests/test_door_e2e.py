@@ -32,6 +32,6 @@ def test_the_rendered_door_is_learnt_live_and_from_its_recording(seed, tmp_path)
 
 def test_door_check_flags_reach_the_command():
     args = build_parser().parse_args(["door-check", "--seeds", "3,4", "--replay"])
-    assert args.seeds == "3,4" and args.replay is True and args.func.__name__ == "_run_door_check"
+    assert args.seeds == [3, 4] and args.replay is True and args.func.__name__ == "_run_door_check"
     render = build_parser().parse_args(["vision", "render-door", "out.mp4", "--seed", "2"])
     assert render.seed == 2 and str(render.out) == "out.mp4"

@@ -113,7 +113,8 @@ def _eval(args: argparse.Namespace) -> int:
 
 def _report(args: argparse.Namespace) -> int:
     from services.library import baseline  # fast --help
-    from services.library.report import parse_seeds, report
+    from services.library.report import report
+    from shared.cli import parse_seeds
 
     try:
         samples = _load(args)

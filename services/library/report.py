@@ -44,22 +44,6 @@ def spread(values: Sequence[float]) -> dict[str, float]:
     return {"mean": float(np.mean(x)), "std": std, "min": float(x.min()), "max": float(x.max())}
 
 
-def parse_seeds(text: str) -> list[int]:
-    """Seeds from ``"0-4"``, ``"0,2,5"`` or a mix (``"0-2,7"``); each at most once, in order.
-
-    Raises:
-        ValueError: not of that form, or a range that runs backwards.
-    """
-    seeds: list[int] = []
-    for part in (p.strip() for p in text.split(",")):
-        low, dash, high = part.partition("-")
-        first, last = int(low), int(high) if dash else int(low)
-        if last < first:
-            raise ValueError(f"seed range {part!r} runs backwards")
-        seeds.extend(s for s in range(first, last + 1) if s not in seeds)
-    return seeds
-
-
 def report(
     samples: Sequence[Sample],
     protocols: Sequence[str] = ("split",),

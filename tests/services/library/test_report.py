@@ -10,9 +10,10 @@ import pytest
 
 from services.library.baseline import available, nearest_neighbour_on
 from services.library.evaluate import evaluate
-from services.library.report import parse_seeds, report, spread
+from services.library.report import report, spread
 from services.library.samples import Sample, folds, select
 from services.library.splits import part_of
+from shared.cli import parse_seeds
 
 
 class RecordingBaseline:
