@@ -26,6 +26,7 @@ from services.vision.marker_regions import (
     best_marker_component,
     components,
     core_centroid,
+    label_components,
     split_by_hue,
 )
 from services.vision.shape import ShapeLimits
@@ -188,9 +189,7 @@ def _coarse_boxes(
     x, y, w, h = cv2.boundingRect(mask)
     if w == 0:
         return []
-    count, _, stats, _ = cv2.connectedComponentsWithStats(
-        mask[y : y + h, x : x + w], connectivity=8
-    )
+    count, _, stats, _ = label_components(mask[y : y + h, x : x + w])
     stats = stats[1:count]
     stats[:, cv2.CC_STAT_LEFT] += x
     stats[:, cv2.CC_STAT_TOP] += y

@@ -22,6 +22,22 @@ SPLIT_HALF_WIDTH = 5
 _CORE_CHROMA_SHARE = 0.6
 
 
+def label_components(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """Return (count, labels, stats, centroids) of a uint8 mask's 8-connected components.
+
+    Block-based labelling (Grana's BBDT) gives the very labels, stats and centroids of OpenCV's
+    default, but the default's statistics pass costs about 7 ns a pixel, background included
+    (590 us on a 320x240 mask here, 176 us with BBDT).
+
+    Args:
+        mask: (h, w) uint8, non-zero inside.
+    """
+    count, labels, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
+        mask, 8, cv2.CV_32S, cv2.CCL_BBDT
+    )
+    return int(count), labels, stats, centroids
+
+
 def components(
     hsv: np.ndarray, colour: ColourRange, *, kernel: np.ndarray | None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -29,7 +45,7 @@ def components(
     mask = threshold(hsv, colour)
     if kernel is not None:
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
-    _, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    _, labels, stats, centroids = label_components(mask)
     return labels, stats, centroids
 
 
@@ -47,13 +63,23 @@ def core_centroid(
     """
     x, y, w, h = (int(box[k]) for k in range(4))
     inside = labels[y : y + h, x : x + w] == label
-    patch = hsv[y : y + h, x : x + w].astype(np.float32)
-    chroma = patch[:, :, 1] * patch[:, :, 2]
-    core = inside & (chroma >= _CORE_CHROMA_SHARE * float(np.median(chroma[inside])))
-    m = cv2.moments(core.astype(np.uint8), binaryImage=True)
+    patch = hsv[y : y + h, x : x + w]
+    # S x V of uint8 channels fits uint16 exactly (at most 65025).
+    chroma = patch[:, :, 1].astype(np.uint16) * patch[:, :, 2]
+    core = inside & (chroma >= _CORE_CHROMA_SHARE * _median(chroma[inside]))
+    m = cv2.moments(core.view(np.uint8), binaryImage=True)
     if m["m00"] < 0.3 * float(box[cv2.CC_STAT_AREA]):
         return fallback
     return np.array([m["m10"] / m["m00"] + x, m["m01"] / m["m00"] + y])
+
+
+def _median(values: np.ndarray) -> float:
+    """Return the median of a non-empty 1-D array (np.median's checks cost more than the sort)."""
+    ordered = np.sort(values)
+    n = len(ordered)
+    if n % 2:
+        return float(ordered[n // 2])
+    return 0.5 * (float(ordered[n // 2 - 1]) + float(ordered[n // 2]))
 
 
 def hue_peaks(hues: np.ndarray, colour: ColourRange) -> list[ColourRange]:
