@@ -3,6 +3,9 @@
 Each target is solved by RMRC warm-started from the previous solution (small joint motion between
 neighbouring targets), then offered to the latest-target-wins gate; a sender thread releases a
 command whenever the 9600-baud arm link is free and drops stale targets instead of queueing them.
+A target's age counts from its percept's ``t`` (the frame's capture time, Unix seconds), not from
+when it arrived: a percept that was already old when it came (a recording played again, a
+network that held it) is never acted on. Machines that share percepts share a clock (NTP).
 The transport (a Zenoh query to ``robot/cmd/arm``) is injected, so the logic runs in tests alone.
 """
 
@@ -21,6 +24,14 @@ from services.schema.stream import LatestTargetGate
 log = logging.getLogger(__name__)
 
 SendArm = Callable[[tuple[float, ...]], None]
+
+
+def observed_at(t_unix: float) -> float:
+    """A percept's Unix capture time on the monotonic clock the gate runs on.
+
+    A stamp from the future (a clock ahead of this one) counts as now, never as younger.
+    """
+    return time.monotonic() - max(0.0, time.time() - t_unix)
 
 
 class Follower:
@@ -52,8 +63,16 @@ class Follower:
         self._stop = threading.Event()
         self.failed_sends = 0
 
-    def offer(self, pose: Sequence[float], t_secs: float | None = None) -> IkResult:
-        """Solve ``pose`` ([x, y, z(, r, p, y)], frame=arm base) and offer it to the gate."""
+    def offer(self, pose: Sequence[float], t_secs: float | None = None) -> IkResult | None:
+        """Solve ``pose`` ([x, y, z(, r, p, y)], frame=arm base) and offer it to the gate.
+
+        ``t_secs`` is when it was observed (monotonic; None: now). A target already older than
+        the gate's ``max_age_secs`` is dropped unsolved (counted as stale): None.
+        """
+        if t_secs is not None and time.monotonic() - t_secs > self.cfg.stream.max_age_secs:
+            with self._wake:
+                self.gate.stats.stale += 1
+            return None
         target = list(pose[:3]) if self.position_only else list(pose)
         result = solve_ik(self.description, target, self._seed, cfg=self.cfg.ik)
         if self._on_solved is not None:

@@ -16,7 +16,7 @@ from typing import Any
 import zenoh
 
 from services.schema.config import SchemaConfig
-from services.schema.follow import Follower
+from services.schema.follow import Follower, observed_at
 from services.schema.handlers import SchemaHandlers
 from services.schema.ik import IkResult
 from services.schema.loader import load_description
@@ -80,7 +80,7 @@ def run(
         subscriber = subscribe_typed(
             session,
             keys.PERCEPT_TARGET,
-            lambda target: follower.offer(target.pose),
+            lambda target: follower.offer(target.pose, t_secs=observed_at(target.t)),
             message_type=Target,
             capacity=FOLLOW_QUEUE_TARGETS,
             drops="oldest",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -16,6 +17,7 @@ from shared import keys
 from shared.codec import encode
 from shared.messages import Target
 from shared.session import client_config
+from tests.fakes.stall import buffer_stats
 from tests.fakes.zenoh_client import ask, ask_raw, wait_for_match, wait_for_tokens
 
 ARTIFACTS = Path(__file__).resolve().parents[2] / "artifacts" / "schema"
@@ -142,7 +144,7 @@ def test_immediate_imitation_sends_solutions_of_percept_targets(schema, client, 
         # A camera's pace, on the event: stop as soon as the robot got its commands (bounded).
         for seq in range(1500):
             pose = targets[seq % len(targets)]
-            publisher.put(encode(Target(t=0.0, seq=seq, pose=pose, confidence=1.0)))
+            publisher.put(encode(Target(t=time.time(), seq=seq, pose=pose, confidence=1.0)))
             if got.wait(0.02):
                 break
         assert got.is_set()
@@ -150,3 +152,48 @@ def test_immediate_imitation_sends_solutions_of_percept_targets(schema, client, 
         queryable.undeclare()
     last = ask(client, keys.SCHEMA_FK, {"joints": commands[-1]})["pose"][:3]
     assert min(math.dist(last, t[:3]) for t in targets) < 2e-3
+
+
+def test_a_percept_target_older_than_the_bound_moves_nothing(schema, client, new_client):
+    robot = new_client()
+    commands: list[list[float]] = []
+    got = threading.Event()
+
+    def on_arm(query: zenoh.Query) -> None:
+        with query:
+            commands.append(json.loads(query.payload.to_bytes())["joints_rad"])
+            query.reply(query.key_expr, b'{"joints_rad": [0,0,0,0,0], "clamped": false}')
+            got.set()
+
+    queryable = robot.declare_queryable(keys.ROBOT_CMD_ARM, on_arm)
+    schema(follow=True)
+    publisher = new_client().declare_publisher(
+        keys.PERCEPT_TARGET, congestion_control=zenoh.CongestionControl.BLOCK
+    )
+    assert wait_for_match(publisher)
+    old, fresh = [0.3, -0.08, 0.1, 0.0, 0.0, 0.0], [0.3, 0.08, 0.1, 0.0, 0.0, 0.0]
+    max_age = SchemaConfig().stream.max_age_secs
+    try:
+        # Captured long before they came (a recording played again, a link that held them);
+        # fewer than the inbox holds, so that every one reaches the follower.
+        for seq in range(5):
+            stale = Target(t=time.time() - 10 * max_age, seq=seq, pose=old, confidence=1.0)
+            publisher.put(encode(stale))
+        deadline = time.monotonic() + 10
+        while buffer_stats(client, "schema", keys.PERCEPT_TARGET)["high_water"] == 0 or (
+            buffer_stats(client, "schema", keys.PERCEPT_TARGET)["queued"] > 0
+        ):
+            assert time.monotonic() < deadline, "the schema never took the targets"
+            time.sleep(0.01)
+        # Taken from the inbox: a target acted on is solved and sent within a few ms.
+        assert not got.wait(0.5), f"a stale target was sent: {commands}"
+        # The same target stamped now is followed.
+        for seq in range(5, 1500):
+            publisher.put(encode(Target(t=time.time(), seq=seq, pose=fresh, confidence=1.0)))
+            if got.wait(0.02):
+                break
+        assert got.is_set()
+    finally:
+        queryable.undeclare()
+    first = ask(client, keys.SCHEMA_FK, {"joints": commands[0]})["pose"][:3]
+    assert math.dist(first, fresh[:3]) < 2e-3

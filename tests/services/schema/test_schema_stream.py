@@ -1,8 +1,11 @@
 from __future__ import annotations
 
+import time
+
 import pytest
 
 from services.schema import LatestTargetGate, StreamConfig, link_budget_secs, plan_sends
+from services.schema.follow import observed_at
 
 
 def test_budget_of_a_full_pioneer_command_is_47_ms():
@@ -57,3 +60,11 @@ def test_stream_config_is_validated():
         StreamConfig(baud=0)
     with pytest.raises(ValueError):
         StreamConfig(max_age_secs=0.0)
+
+
+def test_a_percept_stamp_becomes_its_age_on_the_gates_clock():
+    before = time.monotonic()
+    # Two seconds old on the Unix clock is two seconds before now on the monotonic one.
+    assert observed_at(time.time() - 2.0) == pytest.approx(before - 2.0, abs=0.05)
+    # A stamp from a clock ahead of this one is taken as now, never younger.
+    assert before <= observed_at(time.time() + 5.0) <= time.monotonic()
