@@ -22,7 +22,7 @@ from services.vision.tracking import Track, gate_distance
 _LIMB_OK_SHARE = 0.2
 # Blobs this good (quality x consistency) are trusted; below _POOR one is never taken; between,
 # a blob near the prediction gives way to a good one elsewhere.
-_GOOD = 0.5
+GOOD_SCORE = 0.5
 _POOR = 0.3
 # A blob this near a track's prediction is never a surprise; confidence falls to its floor
 # over this many pixels beyond the track's 99 % gate.
@@ -85,12 +85,12 @@ def select_blob(
         for b, score in plausible
         if (d2 := gate_distance(track, (b.u_px, b.v_px), cfg)) is not None
     ]
-    pool = [g for g in gated if g[2] >= _GOOD] or gated
+    pool = [g for g in gated if g[2] >= GOOD_SCORE] or gated
     if pool:
         _, b, score = min(pool, key=lambda g: g[0])
-        if score >= _GOOD or best[1] < _GOOD or best[0] is b:
+        if score >= GOOD_SCORE or best[1] < GOOD_SCORE or best[0] is b:
             return Choice(b, score * _surprise(track, b, cfg), reacquired=False)
-    elif track.misses + 1 < cfg.reacquire_after_misses or best[1] < _GOOD:
+    elif track.misses + 1 < cfg.reacquire_after_misses or best[1] < GOOD_SCORE:
         return None
     return Choice(best[0], best[1], reacquired=True)
 

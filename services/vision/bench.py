@@ -105,12 +105,13 @@ def run(*, quick: bool = False) -> dict[str, object]:
                 "after_detection": lambda: after_detection_loop(blobs, cfg, size=size),
                 "clutter": lambda: percept_loop(hard["clutter"], cfg),
                 "noise_jpeg": lambda: percept_loop(hard["noise_jpeg"], cfg),
+                "detect_noise_jpeg": lambda: detect_loop(hard["noise_jpeg"], cfg),
             },
             passes=passes,
         )
     finally:
         cv2.setNumThreads(threads)
-    counts = {"clutter": n_hard, "noise_jpeg": n_hard}
+    counts = {"clutter": n_hard, "noise_jpeg": n_hard, "detect_noise_jpeg": n_hard}
     ms = {name: 1000.0 * secs / counts.get(name, n_frames) for name, secs in best.items()}
     report = _report(ms, size=size)
     report["frames"] = n_frames
@@ -133,7 +134,17 @@ def _report(ms: dict[str, float], *, size: tuple[int, int]) -> dict[str, object]
         "track_correspond_ms_per_frame": round(ms["after_detection"], 3),
         "percept_fps_clutter": round(1000.0 / ms["clutter"], 1),
         "percept_fps_noise_jpeg": round(1000.0 / ms["noise_jpeg"], 1),
+        "whole_frame_detect_fps_noise_jpeg": round(1000.0 / ms["detect_noise_jpeg"], 1),
         "bare_fps": round(1000.0 / ms["bare"], 1),
+        "fps_over_bare": {
+            name: round(ms["bare"] / ms[key], 3)
+            for name, key in (
+                ("plain", "percept"),
+                ("clutter", "clutter"),
+                ("noise_jpeg", "noise_jpeg"),
+                ("whole_frame_detect_noise_jpeg", "detect_noise_jpeg"),
+            )
+        },
         "bare_ms_per_frame": round(ms["bare"], 3),
         "overhead_vs_bare": round(overhead, 3),
         "camera_budget_ms": round(1000.0 / CAMERA_FPS, 2),

@@ -16,9 +16,10 @@ a poor one, searches the whole frame and restarts on the best body-consistent bl
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 from services.vision.association import (
+    GOOD_SCORE,
     Choice,
     body_consistency,
     choose_blob,
@@ -56,7 +57,12 @@ _VOUCH_CONFIDENCE = 0.8
 
 
 def update_body(
-    state: BodyState, blobs: Mapping[str, list[Blob]], *, dt_secs: float, cfg: TrackerConfig
+    state: BodyState,
+    blobs: Mapping[str, list[Blob]],
+    *,
+    dt_secs: float,
+    cfg: TrackerConfig,
+    widen: Callable[[str], list[Blob] | None] | None = None,
 ) -> None:
     """Advance every marker track by one frame with this frame's blobs (in place).
 
@@ -65,12 +71,21 @@ def update_body(
         blobs: marker name -> candidate blobs, largest first.
         dt_secs: time since the previous frame, seconds.
         cfg: tracker settings.
+        widen: marker name -> the whole frame's candidates when ``blobs`` held only those
+            found at its track's prediction (``search.FrameBlobs``), else None; asked for when
+            those give no choice of good confidence.
     """
     for name in ORDER:
         track = state.tracks.get(name)
         if track is not None:
             predict(track, dt_secs, cfg)
         choice = select_blob(state, name, blobs.get(name, []), cfg=cfg, others=blobs)
+        if widen is not None and (
+            choice is None or choice.reacquired or choice.confidence < GOOD_SCORE
+        ):
+            wider = widen(name)
+            if wider is not None:
+                choice = select_blob(state, name, wider, cfg=cfg, others=blobs)
         if choice is None:
             if track is not None:
                 record_miss(track, cfg)

@@ -1,62 +1,143 @@
-"""A second look for markers whose track found no good blob near its prediction.
+"""One frame's candidate blobs: a look at each track's prediction, the whole frame when needed.
 
-The whole-frame pass (``detect``) skips regions far larger than a marker, so a marker merged
-with a box of its hue family is not among its candidates. A track that has no good candidate
-near where it is predicted looks again in a window around the prediction (``detect_near``),
-where the window cuts the box down and the hue split separates the two.
+Each active track first looks in a window around its prediction (``detect_near``). When that
+look finds a good blob where the track expects it, the blob is the marker's only candidate and
+the whole-frame pass for its colour (coarse components, refinement of every marker-sized
+region, most of a frame's cost under sensor noise) is not run; the body model asks for it
+(``FrameBlobs.widen``) when that blob is not kept with good confidence, and the result is then
+what the whole-frame pass alone would have given: a good blob this near the prediction is the
+one a track takes whatever else the frame holds (``association.select_blob``).
+
+The whole-frame pass skips regions far larger than a marker, so a marker merged with a box of
+its hue family is not among its candidates there; a track with no good candidate near its
+prediction gets the look's blob added (the window cuts the box down and the hue split
+separates the two).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Mapping
 
 import numpy as np
 
-from services.vision.body import BodyState
+from services.vision.body_state import BodyState
+from services.vision.coarse import CoarseFrame, coarse_frame
 from services.vision.config import MARKER_NAMES
-from services.vision.detect import Blob, Detector, detect_near
+from services.vision.detect import Blob, Detector, detect_colour, detect_near
 
-# A candidate this good and this near the prediction needs no second look (a good one farther
-# off may be something beside the marker, with the marker merged into a box nearby).
+# A candidate this good and this near the prediction is the track's (a good one farther off
+# may be something beside the marker, with the marker merged into a box nearby).
 _GOOD_QUALITY = 0.5
 _EXPECTED_PX = 6.0
+# A look's blob this near a whole-frame candidate is that candidate found twice.
+_SAME_PX = 2.0
 
 
-def search_near_tracks(
-    frame_bgr: np.ndarray,
-    body: BodyState,
-    blobs: dict[str, list[Blob]],
-    *,
-    detector: Detector,
-    dt_secs: float,
-    radius_px: float,
-) -> dict[str, list[Blob]]:
-    """Return ``blobs`` with a blob added for each active track found only near its prediction.
+class FrameBlobs(Mapping[str, list[Blob]]):
+    """Colour name -> candidate blobs of one frame, each colour found when first asked for."""
 
-    Args:
-        frame_bgr: the frame.
-        body: the tracks, before this frame's prediction (not changed).
-        blobs: this frame's candidates from ``detect``.
-        detector: the prepared detector.
-        dt_secs: time since the previous frame, seconds.
-        radius_px: half the side of the window searched around each prediction, pixels.
-    """
-    out = dict(blobs)
-    for name in MARKER_NAMES:
-        track = body.tracks.get(name)
-        if track is None or not track.active:
-            continue
-        u = track.u_px + track.du_px_s * dt_secs
-        v = track.v_px + track.dv_px_s * dt_secs
-        near = [b for b in blobs.get(name, []) if math.hypot(b.u_px - u, b.v_px - v) <= radius_px]
-        if any(
-            b.quality >= _GOOD_QUALITY and math.hypot(b.u_px - u, b.v_px - v) <= _EXPECTED_PX
-            for b in near
-        ):
-            continue
-        found = detect_near(frame_bgr, detector, name, uv_px=(u, v), radius_px=radius_px)
-        if found is not None and all(
-            math.hypot(found.u_px - b.u_px, found.v_px - b.v_px) > 2.0 for b in near
-        ):
-            out[name] = [*out.get(name, []), found]
-    return out
+    def __init__(
+        self,
+        frame_bgr: np.ndarray,
+        detector: Detector,
+        body: BodyState,
+        *,
+        dt_secs: float,
+        radius_px: float,
+    ) -> None:
+        """Prepare the looks at the tracks' predictions.
+
+        Args:
+            frame_bgr: (h, w, 3) uint8 BGR frame.
+            detector: the prepared detector.
+            body: the tracks before this frame's prediction (read here, not kept).
+            dt_secs: time since the previous frame, seconds.
+            radius_px: half the side of the window looked at around a prediction, pixels.
+        """
+        self._frame = frame_bgr
+        self._detector = detector
+        self._radius_px = radius_px
+        self._predictions: dict[str, tuple[float, float]] = {}
+        for name in MARKER_NAMES:
+            track = body.tracks.get(name)
+            if track is not None and track.active:
+                self._predictions[name] = (
+                    track.u_px + track.du_px_s * dt_secs,
+                    track.v_px + track.dv_px_s * dt_secs,
+                )
+        # Markers with no track: their first sighting may be merged with a box.
+        self._searching = frozenset(MARKER_NAMES) - frozenset(self._predictions)
+        self._coarse: CoarseFrame | None = None
+        self._looks: dict[str, Blob | None] = {}
+        self._whole: dict[str, list[Blob]] = {}
+
+    def __getitem__(self, name: str) -> list[Blob]:
+        """Return the look's blob alone when it settles the marker, else the whole frame's."""
+        if name not in self._detector.places:
+            raise KeyError(name)
+        settled = self._settled(name)
+        return [settled] if settled is not None else self.whole_frame(name)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._detector.places)
+
+    def __len__(self) -> int:
+        return len(self._detector.places)
+
+    def widen(self, name: str) -> list[Blob] | None:
+        """Return the whole frame's candidates when ``self[name]`` held only the look's blob."""
+        return self.whole_frame(name) if self._settled(name) is not None else None
+
+    def whole_frame(self, name: str) -> list[Blob]:
+        """Return the whole-frame pass's blobs of ``name``, with the look's added when it helps."""
+        if name in self._whole:
+            return self._whole[name]
+        if self._coarse is None:
+            cfg = self._detector.cfg
+            self._coarse = coarse_frame(self._frame, self._detector.groups, scale=cfg.coarse_scale)
+        blobs = detect_colour(
+            self._frame,
+            self._detector,
+            name,
+            coarse=self._coarse,
+            merged=name in self._searching,
+        )
+        uv = self._predictions.get(name)
+        if uv is not None:
+            near = [b for b in blobs if _dist_px(b, uv) <= self._radius_px]
+            if not any(_good_at(b, uv) for b in near):
+                found = self._look(name)
+                if found is not None and all(
+                    _dist_px(b, (found.u_px, found.v_px)) > _SAME_PX for b in near
+                ):
+                    blobs = [*blobs, found]
+        self._whole[name] = blobs
+        return blobs
+
+    def _settled(self, name: str) -> Blob | None:
+        """Return the look's blob when it is good and where the track expects it, else None."""
+        uv = self._predictions.get(name)
+        if uv is None:
+            return None
+        found = self._look(name)
+        return found if found is not None and _good_at(found, uv) else None
+
+    def _look(self, name: str) -> Blob | None:
+        if name not in self._looks:
+            self._looks[name] = detect_near(
+                self._frame,
+                self._detector,
+                name,
+                uv_px=self._predictions[name],
+                radius_px=self._radius_px,
+            )
+        return self._looks[name]
+
+
+def _dist_px(blob: Blob, uv_px: tuple[float, float]) -> float:
+    return math.hypot(blob.u_px - uv_px[0], blob.v_px - uv_px[1])
+
+
+def _good_at(blob: Blob, uv_px: tuple[float, float]) -> bool:
+    return blob.quality >= _GOOD_QUALITY and _dist_px(blob, uv_px) <= _EXPECTED_PX
