@@ -30,6 +30,13 @@ _SURPRISE_FREE_PX = 4.0
 _SURPRISE_SPAN_PX = 8.0
 # A limb's length over its parent limb's, for a person (used until the limb is learnt).
 _LIMB_PROPORTIONS = {"elbow": 1.5, "wrist": 0.85}
+# Until a limb is learnt, its length over what the proportions give: fully consistent within
+# the ok band (people differ, and a limb towards the camera looks short), falling to a floor
+# at the limits. The floor keeps such a blob below a confident 0.5 without ruling it out:
+# proportions are a guess, but a track must not start confident on something beside the arm.
+_PROPORTION_OK = (0.5, 1.6)
+_PROPORTION_LIMIT = (0.35, 2.2)
+_PROPORTION_FLOOR = 0.45
 # Where a child marker is sought from its parent before any limb is learnt, pixels.
 _SUPPORT_RANGE_PX = (15.0, 170.0)
 
@@ -169,7 +176,9 @@ def body_consistency(
 ) -> float:
     """Return how well a marker at ``uv_px`` fits the learnt body, 0 (breaks it) to 1.
 
-    The check uses the nearest joint up the chain that was measured this frame (a coasting
+    Before its limb is learnt, a marker is judged against human proportions from its parent
+    and grandparent (``_proportion_score``: never below 0.45, never rejected). Once learnt,
+    the check uses the nearest joint up the chain that was measured this frame (a coasting
     joint's prediction may have drifted): against the direct parent the limb must keep its
     length within ``min_limb_ratio``..``max_limb_ratio`` (1 within 20 % of it); against a
     farther joint the chain between them may fold but not stretch beyond ``max_limb_ratio`` of
@@ -180,7 +189,7 @@ def body_consistency(
     while node in PARENT:
         length = state.lengths_px.get(node)
         if length is None:
-            return 1.0
+            return _proportion_score(state, name, uv_px) if node == name else 1.0
         chain_px += length
         anchor = state.tracks.get(PARENT[node])
         if anchor is not None and anchor.active and anchor.measured:
@@ -190,6 +199,26 @@ def body_consistency(
             return 1.0 if d <= cfg.max_limb_ratio * chain_px else 0.0
         node = PARENT[node]
     return 1.0
+
+
+def _proportion_score(state: BodyState, name: str, uv_px: tuple[float, float]) -> float:
+    """Return how well an unlearnt limb to ``uv_px`` fits human proportions (floor 0.45 .. 1).
+
+    Judged only from a parent measured this frame (a coasting one may have drifted).
+    """
+    parent = state.tracks.get(PARENT[name])
+    expected = _expected_from_proportions(state, name)
+    if parent is None or not (parent.active and parent.measured) or expected is None:
+        return 1.0
+    ratio = math.hypot(uv_px[0] - parent.u_px, uv_px[1] - parent.v_px) / expected
+    (lo, hi), (ok_lo, ok_hi) = _PROPORTION_LIMIT, _PROPORTION_OK
+    if ratio < ok_lo:
+        share = max(0.0, (ratio - lo) / (ok_lo - lo))
+    elif ratio > ok_hi:
+        share = max(0.0, (hi - ratio) / (hi - ok_hi))
+    else:
+        return 1.0
+    return _PROPORTION_FLOOR + (1.0 - _PROPORTION_FLOOR) * share
 
 
 def _limb_score(ratio: float, cfg: TrackerConfig) -> float:

@@ -92,7 +92,10 @@ def coarse_boxes(
         px_per_coarse: full-resolution pixels per coarse pixel.
         limit: boxes kept, largest first.
         merged: also keep regions up to a few markers' size (a marker with no track yet may be
-            merged with a box of its hue family).
+            merged with a box of its hue family), after every marker-sized one.
+
+    Returns:
+        up to ``limit`` (5,) int stats rows, marker-sized regions first, each kind largest first.
     """
     # Labelling only the box around the colour's pixels costs microseconds instead of a
     # full-image pass per colour: markers are small and most colours are absent.
@@ -106,6 +109,7 @@ def coarse_boxes(
     # Coarse areas shrink blurred edges, so the floor is half the full-resolution one.
     area_full = stats[:, cv2.CC_STAT_AREA] * px_per_coarse
     low, high = 0.5 * cls.min_area_px, 1.5 * cls.max_area_px
+    oversized = np.zeros(len(stats), bool)
     if cls.expected_area_px is not None and cls.shape is not None:
         # Only marker-sized regions are refined here: a marker merged with a box is sought
         # around its track's prediction instead (``detect_near``), which keeps the whole-frame
@@ -113,6 +117,9 @@ def coarse_boxes(
         ratio_lo, ratio_hi = cls.shape.area_ratio_limit
         low = max(low, 0.5 * ratio_lo * cls.expected_area_px)
         high = min(high, (4.0 if merged else 1.5) * ratio_hi * cls.expected_area_px)
+        # Marker-sized regions come before merged ones, so larger merged regions (boxes
+        # beside the arm) cannot push the marker itself out of the ``limit`` kept.
+        oversized = area_full > 1.5 * ratio_hi * cls.expected_area_px
     keep = (area_full >= low) & (area_full <= high)
     if cls.expected_area_px is not None:
         # A region filling its box at the coarse scale is a box (a disc fills about 0.8);
@@ -120,8 +127,8 @@ def coarse_boxes(
         w_px, h_px = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
         boxy = stats[:, cv2.CC_STAT_AREA] > _COARSE_BOX_FILL * w_px * h_px
         keep &= ~(boxy & (np.minimum(w_px, h_px) >= 6))
-    stats = stats[keep]
-    order = np.argsort(-stats[:, cv2.CC_STAT_AREA], kind="stable")[:limit]
+    stats, oversized = stats[keep], oversized[keep]
+    order = np.lexsort((-stats[:, cv2.CC_STAT_AREA], oversized))[:limit]
     return [stats[i] for i in order]
 
 

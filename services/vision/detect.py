@@ -142,17 +142,18 @@ def detect_colour(
     """
     cfg = detector.cfg
     group, bit, cls = detector.places[name]
+    # A marker with no track may be merged with a box: its merged regions are refined after
+    # the marker-sized ones, not instead of them.
+    limit = cfg.max_candidates * (2 if merged else 1)
     # OpenCV broadcasts a scalar second operand; its type stubs do not say so.
     mask = cv2.bitwise_and(coarse.labels[group], 1 << bit)  # type: ignore[call-overload]
-    boxes = coarse_boxes(
-        mask, cls, px_per_coarse=coarse.sx * coarse.sy, limit=cfg.max_candidates, merged=merged
-    )
+    boxes = coarse_boxes(mask, cls, px_per_coarse=coarse.sx * coarse.sy, limit=limit, merged=merged)
     windows = [
         window(box, coarse.sx, coarse.sy, margin=cfg.refine_margin_px, size=coarse.size)
         for box in boxes
     ]
     blobs = [_refine(frame_bgr, win, cls, kernel=detector.kernel) for win in windows]
-    return _dedupe([b for b in blobs if b is not None])[: cfg.max_candidates]
+    return _dedupe([b for b in blobs if b is not None])[:limit]
 
 
 def detect_near(

@@ -32,23 +32,8 @@ def test_every_marker_meets_the_goals_on_a_short_clip(condition: str) -> None:
         assert_goals(condition, marker)
 
 
-#: Not met yet (services/vision/README.md): under drift, seed 13's first frames lock the new
-#: wrist track on a fragment of a blue box at confidence 0.51-0.78 (1.2 % confidently wrong).
-NOT_MET = {"drift"}
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "condition",
-    [
-        pytest.param(
-            c, marks=pytest.mark.xfail(strict=True, reason="wrist confidently wrong 1.2 %")
-        )
-        if c in NOT_MET
-        else c
-        for c in CONDITIONS
-    ],
-)
+@pytest.mark.parametrize("condition", list(CONDITIONS))
 def test_every_marker_meets_the_goals_over_the_report_seeds(condition: str) -> None:
     score = check_condition(condition, seeds=REPORT_SEEDS, num_frames=120)
     for marker in score.markers:

@@ -64,6 +64,18 @@ def test_a_marker_touching_a_box_is_dropped_rather_than_merged() -> None:
     assert detect(img, Detector(DetectorConfig()))["elbow"] == []
 
 
+def test_a_marker_with_no_track_is_a_candidate_among_more_larger_regions_of_its_hue() -> None:
+    img = np.full((480, 640, 3), 128, np.uint8)
+    detector = Detector(DetectorConfig())
+    # More regions a few markers big than candidates are kept (a marker with no track has
+    # such regions refined and split, in case one is the marker merged with a box).
+    for k in range(detector.cfg.max_candidates + 1):
+        disc(img, 60.0 + 110.0 * k, 80.0, r=16.0)
+    disc(img, 300.4, 300.2)
+    blobs = detect(img, detector, searching=frozenset({"elbow"}))["elbow"]
+    assert [(round(b.u_px), round(b.v_px)) for b in blobs] == [(300, 300)]
+
+
 def test_objects_keep_the_largest_region() -> None:
     img = canvas()
     img[20:120, 20:40] = (200, 30, 210)  # a magenta handle, 20 x 100: an object, not a marker

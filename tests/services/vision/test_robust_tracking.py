@@ -80,6 +80,28 @@ def test_confidence_follows_shape_and_body_and_a_guess_is_below_a_half() -> None
     assert state.tracks["wrist"].confidence < 0.5
 
 
+def test_before_the_forearm_is_learnt_a_wrist_far_from_human_proportions_is_not_trusted() -> None:
+    state = BodyState()
+    # The only blue blob is beside the elbow (a quarter of the forearm the proportions give:
+    # a fragment of a box behind the arm).
+    elbow, wrist = np.array(BODY["elbow"]), np.array(BODY["wrist"])
+    beside = (
+        float(elbow[0] + 0.25 * (wrist - elbow)[0]),
+        float(elbow[1] + 0.25 * (wrist - elbow)[1]),
+    )
+    for _ in range(3):
+        update_body(state, frame(wrist=beside), dt_secs=DT, cfg=CFG)
+        assert state.tracks["wrist"].measured and state.tracks["wrist"].confidence < 0.5
+    assert state.tracks["wrist"].status == "tracked" and "wrist" not in state.lengths_px
+    # The hand comes into view: the track leaves the fragment at once and is then trusted.
+    both = frame() | {"wrist": [blob(beside), blob(BODY["wrist"])]}
+    for _ in range(CFG.confirm_hits):
+        update_body(state, both, dt_secs=DT, cfg=CFG)
+    track = state.tracks["wrist"]
+    assert (track.u_px, track.v_px) == pytest.approx(BODY["wrist"], abs=0.5)
+    assert track.status == "tracked" and track.confidence == pytest.approx(1.0)
+
+
 def test_the_root_prefers_the_blob_its_head_and_shoulder_hang_from() -> None:
     state = BodyState()
     blobs = frame()
