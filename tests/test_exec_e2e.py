@@ -66,7 +66,7 @@ def test_exec_check_flags_reach_the_command():
     args = build_parser().parse_args(
         ["exec-check", "--seeds", "3,4", "--fault", "all", "--turn-deg", "90", "--json"]
     )
-    assert (args.seeds, args.fault, args.turn_deg, args.json) == ("3,4", "all", 90.0, True)
+    assert (args.seeds, args.fault, args.turn_deg, args.json) == ([3, 4], "all", 90.0, True)
     assert args.func.__name__ == "_run_exec_check"
 
 
