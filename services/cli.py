@@ -235,6 +235,12 @@ def _add_record(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     play.add_argument("file", type=Path, help="a recording from `imitate record`")
     play.add_argument("--speed", type=float, default=1.0, help="time scale (2 = twice as fast)")
     play.add_argument(
+        "--restamp",
+        action="store_true",
+        help="stamp each publication with the time it goes out (consumers ignore old percepts: "
+        "without it the schema does not follow a replay)",
+    )
+    play.add_argument(
         "--connect",
         "-e",
         action="append",
@@ -268,7 +274,11 @@ def _run_replay(args: argparse.Namespace) -> int:
     try:
         with stop_on_signals(stop):
             stats = replay(
-                args.file, connect=args.connect or [DEFAULT_ROUTER], speed=args.speed, stop=stop
+                args.file,
+                connect=args.connect or [DEFAULT_ROUTER],
+                speed=args.speed,
+                stop=stop,
+                restamp=args.restamp,
             )
     except (OSError, ValueError) as exc:
         print(f"imitate replay: {exc}", file=sys.stderr)

@@ -132,14 +132,35 @@ def read_lines(handle: IO[bytes]) -> Iterator[Line]:
             raise ValueError(f"line {number} is not a recorded publication: {exc}") from exc
 
 
+def restamped(payload: bytes, t_secs: float) -> bytes:
+    """``payload`` with its top-level ``t`` set to ``t_secs``; other payloads as they are.
+
+    Consumers judge a percept's age by its ``t`` (the capture time), so a recording played as it
+    was is old to them: the schema does not follow it, the planner does not act on it.
+    """
+    try:
+        value = msgspec.json.decode(payload)
+    except msgspec.DecodeError:
+        return payload
+    if not isinstance(value, dict) or not isinstance(value.get("t"), int | float):
+        return payload
+    value["t"] = t_secs
+    return msgspec.json.encode(value)
+
+
 def replay(
     path: Path,
     *,
     connect: Sequence[str],
     speed: float = 1.0,
     stop: threading.Event,
+    restamp: bool = False,
 ) -> RecordStats:
-    """Publish every line of ``path`` again on its key, with the recorded spacing / ``speed``."""
+    """Publish every line of ``path`` again on its key, with the recorded spacing / ``speed``.
+
+    ``restamp`` stamps each publication with the time it goes out, as if captured now (a live
+    demonstration played again for the robot to imitate); otherwise the recorded ``t`` is kept.
+    """
     if not speed > 0:
         raise ValueError(f"speed must be positive, got {speed}")
     counts: dict[str, int] = {}
@@ -154,7 +175,8 @@ def replay(
                 break
             if line.key not in publishers:
                 publishers[line.key] = _publisher(s, line.key)
-            publishers[line.key].put(bytes(line.payload))
+            payload = bytes(line.payload)
+            publishers[line.key].put(restamped(payload, time.time()) if restamp else payload)
             counts[line.key] = counts.get(line.key, 0) + 1
         for publisher in publishers.values():
             publisher.undeclare()

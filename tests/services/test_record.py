@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import json
 import threading
+import time
 
 import pytest
 
-from services.record import record, replay
+from services.record import record, replay, restamped
 from shared import keys
 from shared.codec import encode
 from shared.messages import Target
@@ -73,3 +74,40 @@ def test_replay_names_a_bad_line(router_endpoint, tmp_path):
     path.write_text('{"key": "percept/target", "t": 1.0, "payload": {}}\nnot json\n')
     with pytest.raises(ValueError, match="line 2"):
         replay(path, connect=[router_endpoint], stop=threading.Event())
+
+
+def test_a_restamped_replay_goes_out_stamped_now_and_otherwise_unchanged(
+    router_endpoint, new_client, tmp_path
+):
+    path = tmp_path / "old.jsonl"
+    targets = _targets(3)
+    path.write_text(
+        "".join(
+            json.dumps({"key": keys.PERCEPT_TARGET, "t": t.t, "payload": json.loads(encode(t))})
+            + "\n"
+            for t in targets
+        )
+    )
+    got: list[dict] = []
+    done = threading.Event()
+
+    def on_sample(sample):
+        got.append(json.loads(sample.payload.to_bytes()))
+        if len(got) == 3:
+            done.set()
+
+    sub = new_client().declare_subscriber(keys.PERCEPT_TARGET, on_sample)
+    before = time.time()
+    replay(path, connect=[router_endpoint], speed=50.0, stop=threading.Event(), restamp=True)
+    assert done.wait(10)
+    sub.undeclare()
+    assert all(before <= g["t"] <= time.time() for g in got)
+    assert [g["seq"] for g in got] == [0, 1, 2]
+    assert [g["pose"] for g in got] == [t.pose for t in targets]
+
+
+def test_restamping_leaves_payloads_without_a_top_level_t_alone():
+    assert restamped(b"[1, 2]", 5.0) == b"[1, 2]"
+    assert restamped(b'{"seq": 1}', 5.0) == b'{"seq": 1}'
+    assert restamped(b"not json", 5.0) == b"not json"
+    assert json.loads(restamped(b'{"t": 1.0, "x": {"t": 2}}', 5.0)) == {"t": 5.0, "x": {"t": 2}}
