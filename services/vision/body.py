@@ -75,6 +75,7 @@ def update_body(
             found at its track's prediction (``search.FrameBlobs``), else None; asked for when
             those give no choice of good confidence.
     """
+    state.seen.clear()
     for name in ORDER:
         track = state.tracks.get(name)
         if track is not None:
@@ -91,6 +92,7 @@ def update_body(
                 record_miss(track, cfg)
             continue
         chosen = choice.blob
+        state.seen[name] = chosen
         if track is None or not track.active or choice.reacquired:
             new = start_track(name, state.next_track_id, (chosen.u_px, chosen.v_px), cfg=cfg)
             new.area_px = chosen.area_px

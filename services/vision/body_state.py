@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from services.vision.detect import Blob
 from services.vision.tracking import Track
 
 # Child -> parent along the body chain; the neck is the root.
@@ -19,6 +20,8 @@ class BodyState:
     lengths_px: dict[str, float] = field(default_factory=dict)
     samples_px: dict[str, list[float]] = field(default_factory=dict)
     next_track_id: int = 0
+    # Marker name -> the blob associated with it in the latest frame (none: not seen).
+    seen: dict[str, Blob] = field(default_factory=dict)
 
     def position(self, name: str) -> tuple[float, float] | None:
         """Return a marker's current estimate, or None when it has no active track."""

@@ -34,7 +34,7 @@ from services.vision.config import DetectorConfig
 from services.vision.marker_regions import (
     best_marker_component,
     components,
-    core_centroid,
+    marker_core,
     split_by_hue,
 )
 
@@ -70,6 +70,8 @@ class Blob:
     height_px: float
     # How much it looks like a marker, 0..1 (``shape.marker_quality``); 1 for objects.
     quality: float = 1.0
+    # Median (hue, saturation, value) of a marker's region, OpenCV units; None for objects.
+    hsv: tuple[float, float, float] | None = None
 
 
 class Detector:
@@ -202,6 +204,7 @@ def _refine(
     if len(stats) <= 1:
         return None
     quality = 1.0
+    colour: tuple[float, float, float] | None = None
     if cls.expected_area_px is None or cls.shape is None:
         j = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     else:
@@ -220,7 +223,9 @@ def _refine(
             )
         if quality <= 0.0:
             return None
-        centroids[j] = core_centroid(hsv, labels, stats[j], label=j, fallback=centroids[j])
+        core, colour = marker_core(hsv, labels, stats[j], label=j, h_lo=cls.colour.h_lo)
+        if core is not None:
+            centroids[j] = core
     area = float(stats[j, cv2.CC_STAT_AREA])
     if not cls.min_area_px <= area <= cls.max_area_px:
         return None
@@ -232,6 +237,7 @@ def _refine(
         width_px=area / height,
         height_px=height,
         quality=quality,
+        hsv=colour,
     )
 
 

@@ -49,10 +49,10 @@ def components(
     return labels, stats, centroids
 
 
-def core_centroid(
-    hsv: np.ndarray, labels: np.ndarray, box: np.ndarray, *, label: int, fallback: np.ndarray
-) -> np.ndarray:
-    """Return the centroid of the component's core, window pixels.
+def marker_core(
+    hsv: np.ndarray, labels: np.ndarray, box: np.ndarray, *, label: int, h_lo: int
+) -> tuple[np.ndarray | None, tuple[float, float, float]]:
+    """Return the centroid of the component's core (window pixels) and its median colour.
 
     A marker's rim blends with its neighbours, and a blend with a greyish shirt stays in the
     colour range longer than one with bright skin (saturation is a ratio), so the whole region's
@@ -60,26 +60,48 @@ def core_centroid(
     BGR channels, S x V) falls almost linearly along a blend towards any greyish neighbour:
     pixels of at least ``_CORE_CHROMA_SHARE`` of the region's median chroma are its core, cut
     about halfway through the blend on every side.
+
+    Args:
+        hsv: (h, w, 3) uint8 HSV window.
+        labels: (h, w) int32 component labels of the window.
+        box: the component's stats row (x, y, w, h, area).
+        label: the component's label.
+        h_lo: the colour range's lowest hue: hues are taken as offsets from it, so a red
+            region's hues on both sides of 0 have one median.
+
+    Returns:
+        (u, v) of the core, or None when the core is under 0.3 of the region (use the region's
+        centroid); and the region's median (hue, saturation, value), OpenCV units.
     """
     x, y, w, h = (int(box[k]) for k in range(4))
     inside = labels[y : y + h, x : x + w] == label
     patch = hsv[y : y + h, x : x + w]
     # S x V of uint8 channels fits uint16 exactly (at most 65025).
     chroma = patch[:, :, 1].astype(np.uint16) * patch[:, :, 2]
-    core = inside & (chroma >= _CORE_CHROMA_SHARE * _median(chroma[inside]))
+    pixels = patch[inside].astype(np.int32)
+    pixels[:, 0] = (pixels[:, 0] - h_lo) % 180
+    hue_off, sat, val, chroma_median = _medians(np.column_stack((pixels, chroma[inside])))
+    colour = ((h_lo + hue_off) % 180.0, sat, val)
+    core = inside & (chroma >= _CORE_CHROMA_SHARE * chroma_median)
     m = cv2.moments(core.view(np.uint8), binaryImage=True)
     if m["m00"] < 0.3 * float(box[cv2.CC_STAT_AREA]):
-        return fallback
-    return np.array([m["m10"] / m["m00"] + x, m["m01"] / m["m00"] + y])
+        return None, colour
+    return np.array([m["m10"] / m["m00"] + x, m["m01"] / m["m00"] + y]), colour
 
 
-def _median(values: np.ndarray) -> float:
-    """Return the median of a non-empty 1-D array (np.median's checks cost more than the sort)."""
-    ordered = np.sort(values)
+def _medians(columns: np.ndarray) -> list[float]:
+    """Return the median of each column of a non-empty (n, k) array.
+
+    One sort of all columns: np.median's checks cost more than the sort for a marker's pixels.
+    """
+    ordered = np.sort(columns, axis=0)
     n = len(ordered)
     if n % 2:
-        return float(ordered[n // 2])
-    return 0.5 * (float(ordered[n // 2 - 1]) + float(ordered[n // 2]))
+        return [float(v) for v in ordered[n // 2]]
+    return [
+        0.5 * (float(a) + float(b))
+        for a, b in zip(ordered[n // 2 - 1], ordered[n // 2], strict=True)
+    ]
 
 
 def hue_peaks(hues: np.ndarray, colour: ColourRange) -> list[ColourRange]:

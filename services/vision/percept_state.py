@@ -1,6 +1,7 @@
 """What the body percept remembers between frames, and how each frame is admitted.
 
-``PipelineState`` holds a stream's tracks, learnt limb lengths, frame size and clock.
+``PipelineState`` holds a stream's tracks, learnt limb lengths, frame size and clock, and the
+detector with its colour ranges as moved by the light (``colour_drift``).
 ``check_frame`` turns a frame into a usable BGR image or a reason why it cannot be used (None,
 empty, grey, not uint8, too small, or of another size than the stream's; a size change that
 lasts ``resize_after_frames`` frames is accepted and restarts the tracks); ``advance_clock``
@@ -15,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from services.vision.body import BodyState
+from services.vision.colour_drift import ColourDrift
 from services.vision.config import VisionConfig
 from services.vision.correspondence import DEFAULT_RPY_RAD
 from services.vision.detect import Detector
@@ -37,6 +39,8 @@ class PipelineState:
     other_size: tuple[int, int] | None = None
     other_size_count: int = 0
     last_rpy_rad: tuple[float, float, float] = DEFAULT_RPY_RAD
+    # The markers' colours as seen, which move the detector's ranges with the light.
+    drift: ColourDrift = field(default_factory=ColourDrift)
 
 
 def new_state(cfg: VisionConfig) -> PipelineState:

@@ -7,7 +7,8 @@ cannot be used (``percept_state.check_frame``) gives a result with nothing detec
 reason; the tracks coast through it.
 
 Each colour's blobs are found when the body model first asks for them (``search.FrameBlobs``):
-a marker found where its track expects it needs no whole-frame pass of its colour.
+a marker found where its track expects it needs no whole-frame pass of its colour. After each
+frame the markers' ranges follow the light (``colour_drift.follow_light``).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from services.vision.body import update_body
+from services.vision.colour_drift import follow_light
 from services.vision.config import VisionConfig
 from services.vision.detect import Blob
 from services.vision.percept_outputs import (
@@ -76,7 +78,11 @@ def process_frame(
     blobs = FrameBlobs(
         image, state.detector, state.body, dt_secs=dt, radius_px=cfg.detector.near_search_px
     )
-    return process_blobs(blobs, state, cfg, stamp=(seq, t, dt), size=size, widen=blobs.widen)
+    result = process_blobs(blobs, state, cfg, stamp=(seq, t, dt), size=size, widen=blobs.widen)
+    moved = follow_light(state.drift, state.body, detector=state.detector, base=cfg.detector)
+    if moved is not None:
+        state.detector = moved
+    return result
 
 
 def process_blobs(
