@@ -123,44 +123,26 @@ def run_fuzz(examples: int, *, seed: int = 0) -> list[CaseReport]:
 
 
 def table(reports: list[CaseReport]) -> str:
-    """One row per key: inputs tried, refused, accepted, unclear, answering after, state."""
-    head: tuple[str, ...] = (
-        "key",
-        "tried",
-        "refused",
-        "accepted",
-        "unclear",
-        "answering after",
-        "state kept",
-    )
-    rows: list[tuple[str, ...]] = [
-        (
-            r.key,
-            str(r.tried),
-            str(r.refused),
-            str(r.accepted),
-            str(r.unclear),
-            "yes" if r.answering_after else "NO",
-            "yes" if r.state_unchanged else "NO",
-        )
-        for r in reports
-    ]
+    """A Markdown table, one row per key, a row of totals, then the inputs per category."""
+    head = "| key | tried | refused | accepted | unclear | answering after | state kept | slowest |"
+    lines = [head, "|---|---|---|---|---|---|---|---|"]
+    for r in reports:
+        after, kept = ("yes" if ok else "NO" for ok in (r.answering_after, r.state_unchanged))
+        counts = f"{r.tried} | {r.refused} | {r.accepted} | {r.unclear}"
+        lines.append(f"| `{r.key}` | {counts} | {after} | {kept} | {r.slowest_secs:.2f} s |")
     total = Counter[str]()
+    by_category = Counter[str]()
     for r in reports:
         total.update(tried=r.tried, refused=r.refused, accepted=r.accepted, unclear=r.unclear)
-    rows.append(
-        (
-            "all",
-            *(str(total[k]) for k in ("tried", "refused", "accepted", "unclear")),
-            f"{sum(r.answering_after for r in reports)} of {len(reports)}",
-            f"{sum(r.state_unchanged for r in reports)} of {len(reports)}",
-        )
-    )
-    widths = [max(len(row[i]) for row in [head, *rows]) for i in range(len(head))]
-    lines = [
-        " | ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) for row in [head, *rows]
-    ]
-    lines.insert(1, "-|-".join("-" * w for w in widths))
+        by_category.update(r.categories)
+    counts = " | ".join(str(total[k]) for k in ("tried", "refused", "accepted", "unclear"))
+    n = len(reports)
+    answering = sum(r.answering_after for r in reports)
+    unchanged = sum(r.state_unchanged for r in reports)
+    slowest = max((r.slowest_secs for r in reports), default=0.0)
+    lines.append(f"| all | {counts} | {answering} of {n} | {unchanged} of {n} | {slowest:.2f} s |")
+    lines.append("")
+    lines.append("inputs by category: " + ", ".join(f"{c} {k}" for c, k in by_category.items()))
     failures = [f"  {r.key}: {f}" for r in reports for f in r.failures]
     return "\n".join(lines + (["failures:", *failures] if failures else []))
 

@@ -1,10 +1,16 @@
-"""The stack ``imitate fuzz`` (and the bad-input tests) throw inputs at, all in this process.
+"""The stack ``imitate fuzz`` (and the bad-input tests) throw inputs at, in this process.
 
-An embedded router on a free loopback port and the robot (the in-process simulator, whose
-received commands `SimTruth` reads), schema, library and planner, each its own ``run`` in a
-thread, over Zenoh like everywhere else. The library and the planner are seeded with a template
-and a complex action named ``fuzz_seed`` so that their per-name keys have one to answer. What is
-stored, and what the simulator received, is read by :meth:`FuzzStack.state` to hold it unchanged.
+A router on a free loopback port and the robot (the in-process simulator, whose received
+commands `SimTruth` reads), schema, library and planner, each its own ``run`` in a thread of this
+process, over Zenoh like everywhere else. The router runs in a child process of its own, as
+``imitate up`` has it beside its services: in this process it shares Zenoh's runtime threads
+with the services' sessions, and on 2 cores a 16 MiB query then blocked pushing to the planner
+until the router closed the planner's transport ("Unable to push non droppable network
+message", 1 of 15 such queries; none of 30 with the router apart).
+
+The library and the planner are seeded with a template and a complex action named
+``fuzz_seed`` so that their per-name keys have one to answer. What is stored, and what the
+simulator received, is read by :meth:`FuzzStack.state` to hold it unchanged.
 """
 
 from __future__ import annotations
@@ -28,12 +34,13 @@ from services.robot.config import PioneerConfig, RobotServiceConfig
 from services.robot.node import run as run_robot
 from services.robot.sim.truth import SimTruth
 from services.robot.sim.world_config import CameraConfig
+from services.router import RouterProcess
 from services.schema.config import SchemaConfig
 from services.schema.node import run as run_schema
 from services.supervisor import free_endpoint
 from shared import keys
 from shared.runtime import wait_for_services
-from shared.session import ZenohConfig, client_config, open_session, router_config
+from shared.session import ZenohConfig, client_config, open_session
 
 #: How long a service may take to start (the library compiles its kernels on a cold install).
 START_SECS = 120.0
@@ -60,7 +67,15 @@ class FuzzStack:
 
     def ask_raw(self, key: str, payload: bytes) -> tuple[bool, bytes] | None:
         """Query ``key`` once: (True, reply) or (False, error payload); None: no answer."""
-        for reply in self.session.get(key, payload=payload, timeout=QUERY_SECS):
+        # Blocking, not dropping, on congestion: a 16 MiB query sent with DROP took 1 s instead
+        # of 20 ms here, and 2 of 10 in a 1000-input run were never answered (read as silence).
+        replies = self.session.get(
+            key,
+            payload=payload,
+            timeout=QUERY_SECS,
+            congestion_control=zenoh.CongestionControl.BLOCK,
+        )
+        for reply in replies:
             if reply.ok is not None:
                 return True, bytes(reply.ok.payload.to_bytes())
             if reply.err is not None:
@@ -124,8 +139,9 @@ def fuzz_stack() -> Generator[FuzzStack, None, None]:
     endpoint = free_endpoint()
     zcfg = client_config([endpoint], timeout_secs=10)
     truth = SimTruth()
-    # The simulator, the driver and the fuzzer share one process: a link timeout of 1 s read a
-    # stall of this process (building a million-point payload) as a lost link.
+    # The simulator, the driver and the fuzzer (which builds inputs of up to a million points)
+    # share one process: with the default link timeout of 1 s a 1.8 s stall of it read as a lost
+    # link, and the driver's reconnect sent the robot commands.
     robot = PioneerConfig(robot_type="sim", link_timeout_secs=5.0)
     robot_cfg = RobotServiceConfig(robot=robot, camera=CameraConfig(enabled=False))
     targets: list[tuple[Callable[..., None], Any]] = [
@@ -135,7 +151,11 @@ def fuzz_stack() -> Generator[FuzzStack, None, None]:
         (run_library, LibraryConfig()),
         (run_planner, PlannerConfig()),
     ]
-    with open_session(router_config([endpoint])), open_session(zcfg) as session, ExitStack() as up:
+    router = RouterProcess([endpoint])
+    router.start()
+    with ExitStack() as up:
+        up.callback(router.stop)
+        session = up.enter_context(open_session(zcfg))
         for target, cfg in targets:
             up.enter_context(_serving(target, cfg, zcfg))
         missing = set(SERVICES) - wait_for_services(session, list(SERVICES), within_secs=30.0)
