@@ -91,7 +91,7 @@ def coarse_boxes(
         cls: the colour.
         px_per_coarse: full-resolution pixels per coarse pixel.
         limit: boxes kept, largest first.
-        merged: also keep regions up to a few markers' size (a marker with no track yet may be
+        merged: also keep regions up to about 30 markers' area (a marker with no track yet may be
             merged with a box of its hue family), after every marker-sized one.
 
     Returns:
@@ -116,7 +116,8 @@ def coarse_boxes(
         # pass fast in a room full of boxes and sensor noise.
         ratio_lo, ratio_hi = cls.shape.area_ratio_limit
         low = max(low, 0.5 * ratio_lo * cls.expected_area_px)
-        high = min(high, (4.0 if merged else 1.5) * ratio_hi * cls.expected_area_px)
+        # A marker with no track may touch a box (clutter boxes hold up to ~30 markers' area).
+        high = min(high, (12.0 if merged else 1.5) * ratio_hi * cls.expected_area_px)
         # Marker-sized regions come before merged ones, so larger merged regions (boxes
         # beside the arm) cannot push the marker itself out of the ``limit`` kept.
         oversized = area_full > 1.5 * ratio_hi * cls.expected_area_px

@@ -115,7 +115,7 @@ def detect(
     Args:
         frame_bgr: (h, w, 3) uint8 BGR frame.
         detector: prepared tables, from ``Detector(cfg.detector)``.
-        searching: markers without a track: their regions up to a few markers' size are
+        searching: markers without a track: their regions up to about 30 markers' area are
             refined and split too (one merged with a box has no prediction to be sought at).
 
     Returns:
@@ -140,7 +140,7 @@ def detect_colour(
         coarse: its coarse pass (``coarse.coarse_frame`` with ``detector.groups``).
         detector: prepared tables.
         name: a configured marker or object.
-        merged: refine regions up to a few markers' size too (a marker with no track).
+        merged: refine regions up to about 30 markers' area too (a marker with no track).
     """
     cfg = detector.cfg
     group, bit, cls = detector.places[name]

@@ -64,6 +64,14 @@ def test_a_marker_touching_a_box_is_dropped_rather_than_merged() -> None:
     assert detect(img, Detector(DetectorConfig()))["elbow"] == []
 
 
+def test_a_marker_with_no_track_is_split_from_a_box_of_another_shade_it_touches() -> None:
+    img = canvas()
+    img[100:160, 100:160] = (110, 200, 50)  # hue 72 against the marker's 64; 24 markers' area
+    disc(img, 165.0, 130.0)
+    blobs = detect(img, Detector(DetectorConfig()), searching=frozenset({"elbow"}))["elbow"]
+    assert [(round(b.u_px), round(b.v_px)) for b in blobs] == [(165, 130)]
+
+
 def test_a_marker_with_no_track_is_a_candidate_among_more_larger_regions_of_its_hue() -> None:
     img = np.full((480, 640, 3), 128, np.uint8)
     detector = Detector(DetectorConfig())
