@@ -1,9 +1,10 @@
 """The contract's size limits on a request payload, bytes (docs/architecture.md §3.3).
 
 A queryable refuses a payload above its key's limit with ``too_large`` before it decodes it, so
-no request can hold a worker (or memory) for longer than the largest legitimate one. Each limit
-is chosen from the largest legitimate request of its keys, measured, with margin; the array
-lengths inside a request are bounded by its message type (``shared/messages/``).
+what one request can cost a worker in time and memory is bounded (decoding the worst 8 MiB takes
+about a second). Each limit is chosen from the largest legitimate request of its keys, measured,
+with margin; the array lengths inside a request are bounded by its message type
+(``shared/messages/``).
 """
 
 from __future__ import annotations
