@@ -81,6 +81,24 @@ def observe(seen: MarkerColour, hsv: tuple[float, float, float], colour: ColourR
     )
 
 
+def known_colours(
+    drift: ColourDrift, base: DetectorConfig
+) -> dict[str, tuple[float, float, float]]:
+    """Return marker name -> its median (hue, saturation, value) as now seen, OpenCV units.
+
+    Only markers with a reference (``_REFERENCE_FRAMES`` confident sightings) are given.
+    """
+    configured = dict(base.markers.items())
+    known = {}
+    for name, seen in drift.markers.items():
+        if seen.now is None or name not in configured:
+            continue
+        colour = configured[name]
+        centre = colour.h_lo + ((colour.h_hi - colour.h_lo) % 180) / 2.0
+        known[name] = ((centre + seen.now[0]) % 180.0, seen.now[1], seen.now[2])
+    return known
+
+
 def moved_range(colour: ColourRange, seen: MarkerColour) -> ColourRange:
     """Return ``colour`` moved as little as keeps its marker inside it, as the light now is.
 

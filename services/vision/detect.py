@@ -35,8 +35,8 @@ from services.vision.marker_regions import (
     best_marker_component,
     components,
     marker_core,
-    split_by_hue,
 )
+from services.vision.region_split import split_by_colour
 
 __all__ = [
     "Blob",
@@ -51,7 +51,7 @@ __all__ = [
 ]
 # A window whose best component is below this quality, or that holds a component too big for a
 # marker, may hold a marker merged with a region of another shade of its hue: the window is
-# split into narrow bands around its main hues (``marker_regions.hue_peaks``).
+# split into narrow bands around its main hues or values (``region_split``).
 _SPLIT_BELOW_QUALITY = 0.5
 
 
@@ -131,7 +131,13 @@ def detect(
 
 
 def detect_colour(
-    frame_bgr: np.ndarray, detector: Detector, name: str, *, coarse: CoarseFrame, merged: bool
+    frame_bgr: np.ndarray,
+    detector: Detector,
+    name: str,
+    *,
+    coarse: CoarseFrame,
+    merged: bool,
+    known_hsv: tuple[float, float, float] | None = None,
 ) -> list[Blob]:
     """Return the whole frame's blobs of colour ``name``, largest first (see ``detect``).
 
@@ -141,6 +147,8 @@ def detect_colour(
         detector: prepared tables.
         name: a configured marker or object.
         merged: refine regions up to about 30 markers' area too (a marker with no track).
+        known_hsv: the marker's median (hue, saturation, value) as last seen confidently; a
+            merged region is split around it (``region_split.known_bands``).
     """
     cfg = detector.cfg
     group, bit, cls = detector.places[name]
@@ -154,7 +162,9 @@ def detect_colour(
         window(box, coarse.sx, coarse.sy, margin=cfg.refine_margin_px, size=coarse.size)
         for box in boxes
     ]
-    blobs = [_refine(frame_bgr, win, cls, kernel=detector.kernel) for win in windows]
+    blobs = [
+        _refine(frame_bgr, win, cls, kernel=detector.kernel, known_hsv=known_hsv) for win in windows
+    ]
     return _dedupe([b for b in blobs if b is not None])[:limit]
 
 
@@ -165,6 +175,7 @@ def detect_near(
     *,
     uv_px: tuple[float, float],
     radius_px: float,
+    known_hsv: tuple[float, float, float] | None = None,
 ) -> Blob | None:
     """Look for marker ``name`` in a window around ``uv_px`` only (a track's prediction).
 
@@ -182,7 +193,14 @@ def detect_near(
     x1, y1 = min(w, round(uv_px[0]) + r + 1), min(h, round(uv_px[1]) + r + 1)
     if x1 - x0 < 3 or y1 - y0 < 3:
         return None
-    return _refine(frame_bgr, (x0, y0, x1, y1), cls, kernel=detector.kernel, split_poor=True)
+    return _refine(
+        frame_bgr,
+        (x0, y0, x1, y1),
+        cls,
+        kernel=detector.kernel,
+        split_poor=True,
+        known_hsv=known_hsv,
+    )
 
 
 def _refine(
@@ -192,11 +210,12 @@ def _refine(
     *,
     kernel: np.ndarray | None,
     split_poor: bool = False,
+    known_hsv: tuple[float, float, float] | None = None,
 ) -> Blob | None:
     """Re-threshold one window at full resolution; return its object or most marker-like blob.
 
     A marker window holding a region too big for a marker (or, with ``split_poor``, only poor
-    ones: a search around a track's prediction) is split by hue (``hue_peaks``).
+    ones: a search around a track's prediction) is split by hue or value (``region_split``).
     """
     x0, y0, x1, y1 = window
     hsv = cv2.cvtColor(frame_bgr[y0:y1, x0:x1], cv2.COLOR_BGR2HSV)
@@ -213,13 +232,14 @@ def _refine(
         )
         merged = stats[1:, cv2.CC_STAT_AREA] > cls.shape.area_ratio_ok[1] * cls.expected_area_px
         if (split_poor and quality < _SPLIT_BELOW_QUALITY) or merged.any():
-            labels, stats, centroids, j, quality = split_by_hue(
+            labels, stats, centroids, j, quality = split_by_colour(
                 hsv,
                 (labels, stats, centroids, j, quality, key),
                 colour=cls.colour,
                 expected_area_px=cls.expected_area_px,
                 limits=cls.shape,
                 kernel=kernel,
+                known_hsv=known_hsv,
             )
         if quality <= 0.0:
             return None

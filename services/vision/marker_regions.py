@@ -1,8 +1,8 @@
-"""A marker's region in a full-resolution window: components, the best-shaped one, hue split, core.
+"""A marker's region in a full-resolution window: components, the best-shaped one, its core.
 
 The detector's fine pass (``detect._refine``) uses these on each window: label the colour's
-components, keep the most marker-like one (``shape``), split a region of two shades of one hue
-into narrow bands, and take the centroid of the region's core.
+components, keep the most marker-like one (``shape``; a merged region is split first,
+``region_split``), and take the centroid of the region's core and its median colour.
 """
 
 from __future__ import annotations
@@ -16,8 +16,6 @@ from services.vision.colour_masks import threshold
 from services.vision.config import ColourRange
 from services.vision.shape import ShapeLimits, marker_quality
 
-# Half-width of the narrow hue bands a merged region is split into, OpenCV hue units.
-SPLIT_HALF_WIDTH = 5
 # A marker's centroid is taken over pixels of at least this share of its median chroma.
 _CORE_CHROMA_SHARE = 0.6
 
@@ -104,33 +102,6 @@ def _medians(columns: np.ndarray) -> list[float]:
     ]
 
 
-def hue_peaks(hues: np.ndarray, colour: ColourRange) -> list[ColourRange]:
-    """Return narrow sub-ranges around the two main hues of a region that matched ``colour``.
-
-    A marker touching a box of another shade of its hue makes one region of two hues; each
-    peak's narrow band may then hold the marker alone. Saturation and value stay as they were.
-    """
-    width = (colour.h_hi - colour.h_lo) % 180
-    if width < 2 * SPLIT_HALF_WIDTH or len(hues) == 0:
-        return []
-    offsets = (hues.astype(np.int32) - colour.h_lo) % 180
-    counts = np.convolve(np.bincount(offsets, minlength=width + 1), np.ones(3), mode="same")
-    first = int(np.argmax(counts))
-    counts[max(0, first - SPLIT_HALF_WIDTH) : first + SPLIT_HALF_WIDTH + 1] = 0
-    peaks = [first] + ([int(np.argmax(counts))] if counts.max() > 0 else [])
-    return [
-        ColourRange(
-            h_lo=(colour.h_lo + max(0, p - SPLIT_HALF_WIDTH)) % 180,
-            h_hi=(colour.h_lo + min(width, p + SPLIT_HALF_WIDTH)) % 180,
-            s_lo=colour.s_lo,
-            s_hi=colour.s_hi,
-            v_lo=colour.v_lo,
-            v_hi=colour.v_hi,
-        )
-        for p in peaks
-    ]
-
-
 def best_marker_component(
     stats: np.ndarray,
     *,
@@ -164,39 +135,3 @@ def best_marker_component(
         if key > best_key:
             best, best_quality, best_key = j, quality, key
     return best, best_quality, best_key
-
-
-# A window's labels, stats, centroids, best label, its quality and its key.
-Regions = tuple[np.ndarray, np.ndarray, np.ndarray, int, float, float]
-
-
-def split_by_hue(
-    hsv: np.ndarray,
-    best: Regions,
-    *,
-    colour: ColourRange,
-    expected_area_px: float,
-    limits: ShapeLimits,
-    kernel: np.ndarray | None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float]:
-    """Return (labels, stats, centroids, label, quality) of the best component in any hue band.
-
-    ``best`` is the window's own (labels, stats, centroids, label, quality, key); a band's
-    component replaces it only when its key (quality, nearness to the centre) is higher.
-    """
-    labels, stats, centroids, j, quality, key = best
-    for sub in hue_peaks(hsv[:, :, 0][labels > 0], colour):
-        sub_labels, sub_stats, sub_centroids = components(hsv, sub, kernel=kernel)
-        k, q, sub_key = best_marker_component(
-            sub_stats, expected_area_px=expected_area_px, limits=limits, size=labels.shape
-        )
-        if sub_key > key:
-            labels, stats, centroids, j, quality, key = (
-                sub_labels,
-                sub_stats,
-                sub_centroids,
-                k,
-                q,
-                sub_key,
-            )
-    return labels, stats, centroids, j, quality

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from services.vision.body import update_body
-from services.vision.colour_drift import follow_light
+from services.vision.colour_drift import follow_light, known_colours
 from services.vision.config import VisionConfig
 from services.vision.detect import Blob
 from services.vision.percept_outputs import (
@@ -76,7 +76,12 @@ def process_frame(
         update_body(state.body, {}, dt_secs=dt, cfg=cfg.tracker)
         return empty_result(seq, t, size=size, reason=reason)
     blobs = FrameBlobs(
-        image, state.detector, state.body, dt_secs=dt, radius_px=cfg.detector.near_search_px
+        image,
+        state.detector,
+        state.body,
+        dt_secs=dt,
+        radius_px=cfg.detector.near_search_px,
+        known_hsv=known_colours(state.drift, cfg.detector),
     )
     result = process_blobs(blobs, state, cfg, stamp=(seq, t, dt), size=size, widen=blobs.widen)
     moved = follow_light(state.drift, state.body, detector=state.detector, base=cfg.detector)

@@ -45,6 +45,7 @@ class FrameBlobs(Mapping[str, list[Blob]]):
         *,
         dt_secs: float,
         radius_px: float,
+        known_hsv: Mapping[str, tuple[float, float, float]] | None = None,
     ) -> None:
         """Prepare the looks at the tracks' predictions.
 
@@ -54,10 +55,14 @@ class FrameBlobs(Mapping[str, list[Blob]]):
             body: the tracks before this frame's prediction (read here, not kept).
             dt_secs: time since the previous frame, seconds.
             radius_px: half the side of the window looked at around a prediction, pixels.
+            known_hsv: marker name -> its median (hue, saturation, value) as last seen
+                confidently (``colour_drift.known_colours``), which merged regions are split
+                around.
         """
         self._frame = frame_bgr
         self._detector = detector
         self._radius_px = radius_px
+        self._known = dict(known_hsv or {})
         self._predictions: dict[str, tuple[float, float]] = {}
         for name in MARKER_NAMES:
             track = body.tracks.get(name)
@@ -102,6 +107,7 @@ class FrameBlobs(Mapping[str, list[Blob]]):
             name,
             coarse=self._coarse,
             merged=name in self._searching,
+            known_hsv=self._known.get(name),
         )
         uv = self._predictions.get(name)
         if uv is not None:
@@ -131,6 +137,7 @@ class FrameBlobs(Mapping[str, list[Blob]]):
                 name,
                 uv_px=self._predictions[name],
                 radius_px=self._radius_px,
+                known_hsv=self._known.get(name),
             )
         return self._looks[name]
 

@@ -9,8 +9,9 @@ import pytest
 from services.vision.calibrate import calibrate, load_marker_area
 from services.vision.conditions import condition_config
 from services.vision.config import DetectorConfig
-from services.vision.detect import Detector, detect
+from services.vision.detect import Detector, detect, detect_near
 from services.vision.render import render
+from services.vision.scene import MARKER_BGR
 from services.vision.shape import ShapeLimits, marker_quality
 
 GREEN = (60, 190, 40)
@@ -82,6 +83,25 @@ def test_a_marker_with_no_track_is_a_candidate_among_more_larger_regions_of_its_
     disc(img, 300.4, 300.2)
     blobs = detect(img, detector, searching=frozenset({"elbow"}))["elbow"]
     assert [(round(b.u_px), round(b.v_px)) for b in blobs] == [(300, 300)]
+
+
+def test_a_marker_on_a_darker_box_of_its_hue_is_split_from_it_by_value() -> None:
+    img = canvas()
+    img[60:140, 100:180] = (110, 45, 10)  # navy: hue 110 against the blue marker's 109
+    cv2.circle(img, (140 * 16, 100 * 16), 7 * 16, MARKER_BGR["wrist"], -1, cv2.LINE_AA, 4)
+    detector = Detector(DetectorConfig())
+    found = detect_near(img, detector, "wrist", uv_px=(141.0, 99.0), radius_px=24.0)
+    assert found is not None and (found.u_px, found.v_px) == pytest.approx((140, 100), abs=0.3)
+    # Once the marker's own colour is known, the split is around it: around the box's
+    # value there is no marker.
+    bright = detect_near(
+        img, detector, "wrist", uv_px=(141.0, 99.0), radius_px=24.0, known_hsv=(109, 232, 220)
+    )
+    assert bright is not None and (bright.u_px, bright.v_px) == pytest.approx((140, 100), abs=0.3)
+    dark = detect_near(
+        img, detector, "wrist", uv_px=(141.0, 99.0), radius_px=24.0, known_hsv=(110, 232, 110)
+    )
+    assert dark is None
 
 
 def test_objects_keep_the_largest_region() -> None:
