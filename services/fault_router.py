@@ -165,8 +165,12 @@ class _Stack:
 
 def _one_run(stack: _Stack, *, outage_secs: float) -> RouterRun:
     session, router, sim, arrivals, names = (
-        stack.session, stack.router, stack.sim, stack.arrivals, stack.names
-    )  # fmt: skip
+        stack.session,
+        stack.router,
+        stack.sim,
+        stack.arrivals,
+        stack.names,
+    )
     if set(names) - wait_for_services(session, names, within_secs=WITHIN_SECS):
         raise RuntimeError("a service's token is not up before the run")
     pids = _pids(session, names)

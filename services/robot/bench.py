@@ -40,9 +40,12 @@ def _setup(
     sim = SimConfig(byte_rate_limit=LINK_BYTES_PER_SEC, arm_power_settle_secs=settle_secs)
     server = start_simulator(sim)
     cfg = PioneerConfig(
-        port_url=server.url, baud=BAUD, arm_speed_ms=10, arm_power_settle_secs=settle_secs,
+        port_url=server.url,
+        baud=BAUD,
+        arm_speed_ms=10,
+        arm_power_settle_secs=settle_secs,
         send_unchanged_joints=naive,
-    )  # fmt: skip
+    )
     robot = PioneerRobot(cfg, url=server.url)
     robot.connect()
     _wait(robot, lambda o: o.arm_ready, 10.0)

@@ -70,12 +70,20 @@ def _open_session(link: Link, cfg: PioneerConfig) -> None:
     accel = round(cfg.max_accel_mps2 * 1000)
     alpha = round(math.degrees(cfg.max_alpha_radps2))
     for cmd, value in (
-        (Cmd.OPEN, None), (Cmd.STOP, None), (Cmd.ENABLE, 1 if cfg.enable_motors else 0),
-        (Cmd.SETV, math.floor(cfg.max_speed_mps * 1000 + 1e-9)), (Cmd.SETA, accel),
-        (Cmd.SETA, -accel), (Cmd.SETRV, math.floor(math.degrees(cfg.max_omega_radps) + 1e-9)),
-        (Cmd.SETRA, alpha), (Cmd.SETRA, -alpha), (Cmd.SONAR, 1), (Cmd.CONFIG, None),
-        (Cmd.ARM_STATUS, 2), (Cmd.ARM_INFO, None),
-    ):  # fmt: skip
+        (Cmd.OPEN, None),
+        (Cmd.STOP, None),
+        (Cmd.ENABLE, 1 if cfg.enable_motors else 0),
+        (Cmd.SETV, math.floor(cfg.max_speed_mps * 1000 + 1e-9)),
+        (Cmd.SETA, accel),
+        (Cmd.SETA, -accel),
+        (Cmd.SETRV, math.floor(math.degrees(cfg.max_omega_radps) + 1e-9)),
+        (Cmd.SETRA, alpha),
+        (Cmd.SETRA, -alpha),
+        (Cmd.SONAR, 1),
+        (Cmd.CONFIG, None),
+        (Cmd.ARM_STATUS, 2),
+        (Cmd.ARM_INFO, None),
+    ):
         link.send(command(cmd, value))
 
 

@@ -98,10 +98,18 @@ class Sip:
     def encode(self) -> bytes:
         """Packet body: ID + payload."""
         head = _SIP_HEAD.pack(
-            self.x_raw, self.y_raw, self.th_raw, self.left_vel_raw, self.right_vel_raw,
-            self.battery_dv, self.stall_bumpers, self.control_raw, self.flags, self.compass,
+            self.x_raw,
+            self.y_raw,
+            self.th_raw,
+            self.left_vel_raw,
+            self.right_vel_raw,
+            self.battery_dv,
+            self.stall_bumpers,
+            self.control_raw,
+            self.flags,
+            self.compass,
             len(self.sonar),
-        )  # fmt: skip
+        )
         sonar = b"".join(_SONAR.pack(s.number, s.range_raw) for s in self.sonar)
         tail = _SIP_TAIL.pack(self.grip_state, self.anport, self.analog, self.digin, self.digout)
         optional = b""
@@ -142,12 +150,29 @@ def decode_sip(body: bytes) -> Sip:
     x, y, th, left, right, battery, stall, control, flags, compass, _count = head
     grip, anport, analog, digin, digout = tail
     return Sip(
-        body[0], x, y, th, left, right, battery, stall, control, flags, compass, sonar,
-        grip, anport, analog, digin, digout,
-        battery_x10=optional.get("battery_x10"), charge_state=optional.get("charge_state"),
-        rot_vel_raw=optional.get("rot_vel_raw"), fault_flags=optional.get("fault_flags"),
+        body[0],
+        x,
+        y,
+        th,
+        left,
+        right,
+        battery,
+        stall,
+        control,
+        flags,
+        compass,
+        sonar,
+        grip,
+        anport,
+        analog,
+        digin,
+        digout,
+        battery_x10=optional.get("battery_x10"),
+        charge_state=optional.get("charge_state"),
+        rot_vel_raw=optional.get("rot_vel_raw"),
+        fault_flags=optional.get("fault_flags"),
         extra=bytes(body[at:]),
-    )  # fmt: skip
+    )
 
 
 @dataclass(frozen=True)

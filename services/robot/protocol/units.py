@@ -57,9 +57,7 @@ def arm_calibration(
     """
     if len(info.joints) < 5:
         raise ValueError(f"ARMINFO has {len(info.joints)} joints, the Pioneer Arm needs 5")
-    return tuple(
-        JointCalibration(info.joints[i], signs[i], offsets_rad[i]) for i in range(5)
-    )  # fmt: skip
+    return tuple(JointCalibration(info.joints[i], signs[i], offsets_rad[i]) for i in range(5))
 
 
 def aria_degrees(ticks: int, info: JointInfo, joint: int) -> int:

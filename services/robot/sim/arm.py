@@ -94,12 +94,19 @@ class ArmSim:
             return
         self._last_cmd_at = now_secs
         handlers: dict[int, Callable[[int, float], None]] = {
-            Cmd.ARM_INFO: self._info, Cmd.ARM_STATUS: self._status, Cmd.ARM_INIT: self._init,
-            Cmd.ARM_CHECK: self._check, Cmd.ARM_POWER: self._power, Cmd.ARM_HOME: self._home,
-            Cmd.ARM_PARK: self._park, Cmd.ARM_POS: self._pos, Cmd.ARM_SPEED: self._speed,
-            Cmd.ARM_STOP: self._stop, Cmd.ARM_AUTOPARK: self._autopark,
+            Cmd.ARM_INFO: self._info,
+            Cmd.ARM_STATUS: self._status,
+            Cmd.ARM_INIT: self._init,
+            Cmd.ARM_CHECK: self._check,
+            Cmd.ARM_POWER: self._power,
+            Cmd.ARM_HOME: self._home,
+            Cmd.ARM_PARK: self._park,
+            Cmd.ARM_POS: self._pos,
+            Cmd.ARM_SPEED: self._speed,
+            Cmd.ARM_STOP: self._stop,
+            Cmd.ARM_AUTOPARK: self._autopark,
             Cmd.ARM_GRIPPARK: self._grippark,
-        }  # fmt: skip
+        }
         handler = handlers.get(cmd)
         if handler is not None:
             handler(0 if value is None else value, now_secs)

@@ -20,12 +20,22 @@ from services.robot.protocol.configpac import ConfigPacket
 from services.robot.protocol.packets import GripperPacket, ResetNotice, Sip, SonarReading, SyncReply
 from services.robot.protocol.units import JointCalibration, gripper_open_fraction
 from services.robot.sim.arm import ArmSim, ArmTiming, PaddleGripperSim
-from services.robot.sim.mobile_base import BaseSim, top_speeds
+from services.robot.sim.mobile_base import BaseSim
+from services.robot.sim.reports import config_packet, status_packet
 from services.robot.sim.world import World, gripper_tip_world_m
 
-_BASE_MOTION = frozenset({
-    Cmd.VEL, Cmd.RVEL, Cmd.ROTATE, Cmd.VEL2, Cmd.HEAD, Cmd.DHEAD, Cmd.DCHEAD, Cmd.MOVE,
-})  # fmt: skip
+_BASE_MOTION = frozenset(
+    {
+        Cmd.VEL,
+        Cmd.RVEL,
+        Cmd.ROTATE,
+        Cmd.VEL2,
+        Cmd.HEAD,
+        Cmd.DHEAD,
+        Cmd.DCHEAD,
+        Cmd.MOVE,
+    }
+)
 _BASE_SETTINGS = frozenset({Cmd.SETV, Cmd.SETRV, Cmd.SETA, Cmd.SETRA, Cmd.SETO})
 # The simulated arm's own ticks -> angle convention (Player's, docs/arcos.md §6.2).
 _ARM_SIGNS = (1, -1, -1, -1, -1)
@@ -239,59 +249,17 @@ class SimPioneer:
 
     def sip(self) -> Sip:
         """The SIP for the current state (x/y 15-bit wrapped in DistConvFactor units)."""
-        p, b = self.params, self.base
-        left, right = b.wheel_speeds_mmps()
-        th = _angle_units(b.th_rad, p.angle_conv_rad)
-        control = _angle_units(b.heading_set if b.mode == "heading" else b.th_rad, p.angle_conv_rad)
-        flags = (0x01 if self.motors_enabled else 0) | (0x02 if self.sonar_on else 0)
-        battery_dv = min(round(self.battery_v * 10), 255)
-        ext = self.cfg.sip_extended
-        return Sip(
-            0x33 if b.moving else 0x32,
-            round(b.x_mm / p.dist_conv_mm) & 0x7FFF, round(b.y_mm / p.dist_conv_mm) & 0x7FFF,
-            th, round(left / p.vel_conv_mmps), round(right / p.vel_conv_mmps), battery_dv, 0,
-            control, flags, 0, self._sonar_readings(), self.paddles.state_byte(), 0, 0,
-            self.paddles.digin_byte(), 0,
-            battery_x10=battery_dv if ext else None, charge_state=0 if ext else None,
-            rot_vel_raw=round(math.degrees(b.w) * 10) if ext else None,
-        )  # fmt: skip
+        return status_packet(
+            self.base,
+            self.params,
+            motors_enabled=self.motors_enabled,
+            sonar_on=self.sonar_on,
+            battery_v=self.battery_v,
+            extended=self.cfg.sip_extended,
+            sonar=self._sonar_readings(),
+            paddles=self.paddles,
+        )
 
     def config_packet(self) -> ConfigPacket:
         """A P2OS-length CONFIGpac describing this robot."""
-        c, lim = self.cfg, self.base.limits
-        trans_top, rot_top = top_speeds(c)
-        return ConfigPacket(
-            robot_type=c.robot_class,
-            subtype=self.subclass,
-            serial_number="SIM0001",
-            four_motors=0,
-            rot_vel_top=rot_top,
-            trans_vel_top=trans_top,
-            rot_accel_top=300,
-            trans_accel_top=1000,
-            pwm_max=1000,
-            name=c.robot_name,
-            sip_cycle_ms=round(c.sip_cycle_secs * 1000),
-            host_baud=0,
-            aux1_baud=0,
-            has_gripper=int(c.has_gripper),
-            front_sonar=1,
-            rear_sonar=0,
-            low_battery=110,
-            rev_count=16570,
-            watchdog_ms=round(c.watchdog_secs * 1000),
-            normal_mpacs=0,
-            stall_val=200,
-            stall_count=100,
-            joy_vel=300,
-            joy_rot_vel=50,
-            rot_vel_max=round(math.degrees(lim.w_max)),
-            trans_vel_max=round(lim.v_max),
-        )
-
-
-def _angle_units(angle_rad: float, conv_rad: float) -> int:
-    """Heading as a signed angle-unit count in [-2048, 2048) for 4096 units per turn."""
-    units = round(angle_rad / conv_rad)
-    half = round(math.pi / conv_rad)
-    return (units + half) % (2 * half) - half
+        return config_packet(self.cfg, self.base, subclass=self.subclass)
