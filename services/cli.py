@@ -24,8 +24,8 @@ from services.security_cli import add_security_commands
 from shared.cli import add_login_args
 from shared.config import ConfigError
 from shared.rerun_log import RerunSink
-from shared.runtime import stop_on_signals
 from shared.session import DEFAULT_ROUTER
+from shared.waits import stop_on_signals
 
 BENCHMARKS = ("schema", "robot", "vision", "library", "planner")
 

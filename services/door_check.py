@@ -33,8 +33,8 @@ from services.vision.config import VisionServiceConfig
 from services.vision.door_scene import DoorConfig, script
 from services.vision.node import run as run_vision
 from shared import keys
-from shared.runtime import wait_for_match, wait_for_services
 from shared.session import ZenohConfig, client_config, open_session, router_config
+from shared.waits import wait_for_match, wait_for_services
 
 H = "fridge_handle"
 #: What the generator should see, in this order: (label, value name, value).

@@ -38,8 +38,8 @@ from services.supervisor import free_endpoint
 from services.vision.config import VisionServiceConfig
 from services.vision.node import run as run_vision
 from shared import keys
-from shared.runtime import wait_for_services
 from shared.session import ZenohConfig, client_config, open_session, router_config
+from shared.waits import wait_for_services
 
 FAULTS = ("none", "first_grab_slips", "move_handle_after_approach", "hide_object", "door_locked")
 #: The door counts as open from this true angle on (what the demo and the checks require).

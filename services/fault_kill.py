@@ -25,8 +25,8 @@ from services.planner.examples import DOOR_DEMONSTRATION
 from services.registry import available_services
 from services.supervisor import UpConfig, free_endpoint, run_up
 from shared import keys
-from shared.runtime import wait_for_services
 from shared.session import client_config, open_session
+from shared.waits import wait_for_services
 
 #: Each service's probe: a real request that answers ok when the service works.
 PROBES: dict[str, tuple[str, Any]] = {

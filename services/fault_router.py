@@ -44,8 +44,8 @@ from services.supervisor import UpConfig, free_endpoint, run_up
 from shared import keys
 from shared.codec import decode
 from shared.messages import Health
-from shared.runtime import wait_for_services
 from shared.session import client_config, open_session
+from shared.waits import wait_for_services
 
 log = logging.getLogger("imitate.faults")
 

@@ -35,8 +35,8 @@ from services.registry import service_main
 from services.supervisor import free_endpoint
 from shared import keys
 from shared.datasets import data_path, open_text
-from shared.runtime import wait_for_services
 from shared.session import client_config, open_session, router_config
+from shared.waits import wait_for_services
 
 Stored = Literal["library", "planner"]
 

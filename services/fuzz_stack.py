@@ -39,8 +39,8 @@ from services.schema.config import SchemaConfig
 from services.schema.node import run as run_schema
 from services.supervisor import free_endpoint
 from shared import keys
-from shared.runtime import wait_for_services
 from shared.session import ZenohConfig, client_config, open_session
+from shared.waits import wait_for_services
 
 #: How long a service may take to start (the library compiles its kernels on a cold install).
 START_SECS = 120.0

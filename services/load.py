@@ -33,8 +33,8 @@ from services.load_client import BARRIER_SECS, Phase, PhaseResult, ask, client_m
 from services.load_requests import Workload, handler_ms, learn_requests, letter_samples, workloads
 from services.supervisor import Supervisor, UpConfig, free_endpoint
 from shared import keys
-from shared.runtime import wait_for_services
 from shared.session import open_session, router_config
+from shared.waits import wait_for_services
 
 log = logging.getLogger("imitate.load")
 

@@ -24,8 +24,8 @@ import zenoh
 
 from shared import keys
 from shared.inbox import Inbox, Received, declare_into
-from shared.runtime import wait_for_match, wait_for_stop
 from shared.session import client_config, open_session
+from shared.waits import wait_for_match, wait_for_stop
 
 #: What ``imitate record`` keeps when no key is given: the percept and the robot's state.
 DEFAULT_KEYS = (keys.PERCEPT_ALL, keys.ROBOT_STATE, keys.LIBRARY_EVENTS)

@@ -27,8 +27,8 @@ from collections.abc import Sequence
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from shared.runtime import stop_on_signals, wait_for_stop
 from shared.session import DEFAULT_ROUTER, open_session, router_config
+from shared.waits import stop_on_signals, wait_for_stop
 
 log = logging.getLogger("imitate.router")
 

@@ -23,8 +23,9 @@ import zenoh
 
 from shared.cli import add_common_args, service_config, setup_logging, zenoh_config
 from shared.config import ConfigError, with_db_in
-from shared.runtime import ServiceRuntime, stop_on_signals, wait_for_stop
+from shared.runtime import ServiceRuntime
 from shared.session import ZenohConfig, open_session
+from shared.waits import stop_on_signals, wait_for_stop
 
 log = logging.getLogger(__name__)
 

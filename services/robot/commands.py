@@ -9,7 +9,7 @@ import threading
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
-from shared.runtime import stop_on_signals
+from shared.waits import stop_on_signals
 
 if TYPE_CHECKING:
     from services.robot.config import SimConfig

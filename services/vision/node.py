@@ -30,9 +30,10 @@ from shared.codec import decode
 from shared.messages import Demonstrator, InfoReply, Markers, Objects, Target
 from shared.rerun_log import RerunSink, open_recording
 from shared.rerun_queue import Recording
-from shared.runtime import STOP_POLL_SECS, Publisher, ServiceRuntime, wait_for_services
+from shared.runtime import Publisher, ServiceRuntime
 from shared.service import serve
 from shared.session import ZenohConfig
+from shared.waits import STOP_POLL_SECS, wait_for_services
 
 log = logging.getLogger(__name__)
 

@@ -10,8 +10,8 @@ from typing import Any
 
 import zenoh
 
-from shared.runtime import wait_for_match as runtime_wait_for_match
-from shared.runtime import wait_for_services
+from shared.waits import wait_for_match as runtime_wait_for_match
+from shared.waits import wait_for_services
 
 
 def ask(session: zenoh.Session, key: str, payload: Any = None, *, timeout_secs: float = 5.0) -> Any:

@@ -14,7 +14,7 @@ REPO = Path(__file__).resolve().parents[2]
 # signal arrives while it waits.
 WAITER = """
 import signal, sys, threading, time
-from shared.runtime import stop_on_signals, wait_for_stop
+from shared.waits import stop_on_signals, wait_for_stop
 
 stop = threading.Event()
 main = threading.main_thread().ident
