@@ -18,6 +18,7 @@ import zenoh
 from services.checks_cli import add_check_commands
 from services.data_cli import add_data_commands
 from services.faults_cli import add_fault_commands
+from services.record_cli import add_record_commands
 from services.registry import available_services, has_module, service_main
 from services.router import add_router_command
 from services.security_cli import add_security_commands
@@ -62,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("service_args", nargs=argparse.REMAINDER, help="the service's flags")
     serve.set_defaults(func=lambda a: _serve(a.name, a.service_args))
     _add_query(sub)
-    _add_record(sub)
+    add_record_commands(sub)
     _add_demo(sub)
     _add_bench(sub)
     add_check_commands(sub, set(available_services()))
@@ -211,80 +212,6 @@ def _run_query(args: argparse.Namespace) -> int:
     if not outcome.replies and not outcome.errors:
         print(f"imitate query: no reply on {args.key}: is its service running?", file=sys.stderr)
     return 0 if outcome.ok else 1
-
-
-def _add_record(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    rec = sub.add_parser("record", help="keep a demonstration: publications to a JSON-lines file")
-    rec.add_argument("file", type=Path, help="the recording to write (JSON lines)")
-    rec.add_argument(
-        "--key",
-        action="append",
-        help="key expression, repeatable (default percept/**, robot/state, library/events)",
-    )
-    rec.add_argument("--duration-secs", type=float, help="stop after this long (default: Ctrl-C)")
-    rec.add_argument("--max-lines", type=int, help="stop after this many publications")
-    rec.add_argument(
-        "--connect",
-        "-e",
-        action="append",
-        metavar="ENDPOINT",
-        help=f"router (default {DEFAULT_ROUTER})",
-    )
-    rec.set_defaults(func=_run_record)
-    play = sub.add_parser("replay", help="play a recorded demonstration back on its keys")
-    play.add_argument("file", type=Path, help="a recording from `imitate record`")
-    play.add_argument("--speed", type=float, default=1.0, help="time scale (2 = twice as fast)")
-    play.add_argument(
-        "--restamp",
-        action="store_true",
-        help="stamp each publication with the time it goes out (consumers ignore old percepts: "
-        "without it the schema does not follow a replay)",
-    )
-    play.add_argument(
-        "--connect",
-        "-e",
-        action="append",
-        metavar="ENDPOINT",
-        help=f"router (default {DEFAULT_ROUTER})",
-    )
-    play.set_defaults(func=_run_replay)
-
-
-def _run_record(args: argparse.Namespace) -> int:
-    from services.record import DEFAULT_KEYS, record, summary
-
-    stop = threading.Event()
-    with stop_on_signals(stop):
-        stats = record(
-            args.file,
-            connect=args.connect or [DEFAULT_ROUTER],
-            key_exprs=args.key or DEFAULT_KEYS,
-            stop=stop,
-            duration_secs=args.duration_secs,
-            max_lines=args.max_lines,
-        )
-    print(summary(stats, "recorded"))
-    return 0
-
-
-def _run_replay(args: argparse.Namespace) -> int:
-    from services.record import replay, summary
-
-    stop = threading.Event()
-    try:
-        with stop_on_signals(stop):
-            stats = replay(
-                args.file,
-                connect=args.connect or [DEFAULT_ROUTER],
-                speed=args.speed,
-                stop=stop,
-                restamp=args.restamp,
-            )
-    except (OSError, ValueError) as exc:
-        print(f"imitate replay: {exc}", file=sys.stderr)
-        return 1
-    print(summary(stats, "replayed"))
-    return 0
 
 
 def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
