@@ -23,19 +23,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import zenoh
-
 from services.registry import available_services, service_main
+from services.up_session import ReadyWatch, session_config
 from shared import keys, rerun_log
-from shared.security import SecurityFiles, endpoint_hosts, ensure_security, router_settings
+from shared.security import SecurityFiles
 from shared.session import (
     DEFAULT_ROUTER,
-    ZenohConfig,
-    client_config,
     open_session,
-    router_config,
 )
-from shared.tls import make_certificates
 
 log = logging.getLogger("imitate.up")
 
@@ -238,48 +233,6 @@ class Supervisor:
         )
 
 
-class _ReadyWatch:
-    """Follows the ``health/*`` liveliness tokens and reports when every service is up."""
-
-    def __init__(self, expected: list[str], on_ready: Callable[[list[str]], None]) -> None:
-        self.expected = set(expected)
-        self.alive: set[str] = set()
-        self._reported = False
-        self.stopping = False
-        self._on_ready = on_ready
-        self._lock = threading.Lock()
-
-    def on_sample(self, sample: zenoh.Sample) -> None:
-        name = str(sample.key_expr).rsplit("/", 1)[-1]
-        with self._lock:
-            if sample.kind == zenoh.SampleKind.PUT:
-                self.alive.add(name)
-            else:
-                self.alive.discard(name)
-                if not self.stopping:
-                    log.warning("%s is down", name)
-            if not self._reported and self.expected <= self.alive:
-                self._reported = True
-                self._on_ready(sorted(self.alive))
-
-
-def _supervisor_config(cfg: UpConfig) -> ZenohConfig:
-    """The supervisor's session: the embedded router, or a client (``operator``) of the joined."""
-    if cfg.security_dir is None:
-        return client_config(cfg.connect) if cfg.connect else router_config(cfg.listen)
-    files = ensure_security(cfg.security_dir)
-    tls_dir = files.tls if cfg.tls else None
-    if tls_dir is not None and not (tls_dir / "router.pem").exists():
-        make_certificates(tls_dir, endpoint_hosts(cfg.endpoints))
-        log.info("made TLS certificates in %s", tls_dir)
-    if cfg.connect:
-        root_ca = None if tls_dir is None else tls_dir / "ca.pem"
-        return client_config(
-            cfg.connect, credentials=files.credentials("operator"), tls_root_ca=root_ca
-        )
-    return router_config(cfg.listen, security=router_settings(files.users, tls_dir=tls_dir))
-
-
 def run_up(
     cfg: UpConfig,
     *,
@@ -300,9 +253,9 @@ def run_up(
         sink = rerun_log.RerunSink("connect", rerun_log.serve(recording))
     elif sink.kind == "save" and Path(sink.target).suffix == ".rrd":
         sink = rerun_log.RerunSink("save", str(Path(sink.target).with_suffix("")))
-    zconf = _supervisor_config(cfg)
+    zconf = session_config(cfg)
     supervisor = Supervisor(cfg, rerun_sink=str(sink))
-    watch = _ReadyWatch([c.name for c in supervisor.children], on_ready or (lambda _n: None))
+    watch = ReadyWatch([c.name for c in supervisor.children], on_ready or (lambda _n: None))
     if not supervisor.children and on_ready is not None:
         on_ready([])
     deadline = None if duration_secs is None else time.monotonic() + duration_secs

@@ -1,0 +1,67 @@
+"""The supervisor's own session in `imitate up`: how it joins, and when the stack is ready.
+
+It is the embedded router (secured with the stack's passwords and rules when asked) or, with
+``--connect``, a client that logs in as ``operator``; it follows the ``health/*`` tokens to say
+when every service is up and to log the ones that go down.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import zenoh
+
+from shared.security import endpoint_hosts, ensure_security, router_settings
+from shared.session import ZenohConfig, client_config, router_config
+from shared.tls import make_certificates
+
+if TYPE_CHECKING:
+    from services.supervisor import UpConfig
+
+log = logging.getLogger("imitate.up")
+
+
+class ReadyWatch:
+    """Follows the ``health/*`` liveliness tokens and reports when every service is up."""
+
+    def __init__(self, expected: list[str], on_ready: Callable[[list[str]], None]) -> None:
+        self.expected = set(expected)
+        self.alive: set[str] = set()
+        self._reported = False
+        self.stopping = False
+        self._on_ready = on_ready
+        self._lock = threading.Lock()
+
+    def on_sample(self, sample: zenoh.Sample) -> None:
+        """Take one token sample (PUT: a service is up, DELETE: it went down)."""
+        name = str(sample.key_expr).rsplit("/", 1)[-1]
+        with self._lock:
+            if sample.kind == zenoh.SampleKind.PUT:
+                self.alive.add(name)
+            else:
+                self.alive.discard(name)
+                if not self.stopping:
+                    log.warning("%s is down", name)
+            if not self._reported and self.expected <= self.alive:
+                self._reported = True
+                self._on_ready(sorted(self.alive))
+
+
+def session_config(cfg: UpConfig) -> ZenohConfig:
+    """The supervisor's session: the embedded router, or a client (``operator``) of the joined."""
+    if cfg.security_dir is None:
+        return client_config(cfg.connect) if cfg.connect else router_config(cfg.listen)
+    files = ensure_security(cfg.security_dir)
+    tls_dir = files.tls if cfg.tls else None
+    if tls_dir is not None and not (tls_dir / "router.pem").exists():
+        make_certificates(tls_dir, endpoint_hosts(cfg.endpoints))
+        log.info("made TLS certificates in %s", tls_dir)
+    if cfg.connect:
+        root_ca = None if tls_dir is None else tls_dir / "ca.pem"
+        return client_config(
+            cfg.connect, credentials=files.credentials("operator"), tls_root_ca=root_ca
+        )
+    return router_config(cfg.listen, security=router_settings(files.users, tls_dir=tls_dir))
