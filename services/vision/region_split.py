@@ -5,7 +5,8 @@ two narrow hue bands around the region's main hues may hold the marker alone. A 
 marker's hue but darker or brighter (a navy box behind a blue marker: hue 106 against 109,
 value 102 against 195) is not split by hue; one of two value bands around the region's main
 values may then hold the marker alone. Once a marker's own colour is known (its confident
-sightings, ``colour_drift``), the bands are around that colour instead.
+sightings, ``colour_drift``), only the value peak nearest its value is taken, with a band
+reaching down to a share of that value.
 """
 
 from __future__ import annotations
@@ -26,6 +27,9 @@ SPLIT_HALF_WIDTH = 5
 VALUE_HALF_SHARE = 0.2
 # Values are counted in bins this wide before the peaks are sought (sensor noise spreads them).
 _VALUE_SMOOTH = 9
+# A marker of known value keeps its pixels of at least this share of it (2.8 sigma of noise
+# 18 below a value of 170; a navy box behind a blue marker has about half its value).
+_KNOWN_VALUE_SHARE = 0.7
 
 
 def hue_peaks(hues: np.ndarray, colour: ColourRange) -> list[ColourRange]:
@@ -55,34 +59,21 @@ def hue_peaks(hues: np.ndarray, colour: ColourRange) -> list[ColourRange]:
     ]
 
 
-def known_bands(colour: ColourRange, known_hsv: tuple[float, float, float]) -> list[ColourRange]:
-    """Return a hue band and a value band around a marker's known median colour.
+def known_value_band(colour: ColourRange, known_value: float) -> ColourRange | None:
+    """Return the part of ``colour`` at least ``_KNOWN_VALUE_SHARE`` of a marker's known value.
 
-    Bands around the region's own peaks may hold a pocket of the box instead (a part of a navy
-    box closed off by the arm and the hand, as round as a marker); bands around the colour the
-    marker had while tracked hold the marker.
+    Value bands around the region's own peaks may hold a pocket of the box instead (a part of a
+    navy box closed off by the arm and the hand, as round as a marker); a band reaching down
+    only to a share of the value the marker had while tracked cannot hold a darker box. It is
+    open upwards: a marker's core is brighter than the median of its region (which holds its
+    rim), and sensor noise spreads it.
 
     Args:
-        colour: the marker's range (the bands stay inside it).
-        known_hsv: the marker's median (hue, saturation, value) as last seen, OpenCV units.
+        colour: the marker's range (the band stays inside it).
+        known_value: the marker's median value as last seen confidently, OpenCV units.
     """
-    hue, _, value = known_hsv
-    width = (colour.h_hi - colour.h_lo) % 180
-    p = round((hue - colour.h_lo) % 180)
-    bands = []
-    if p <= width:
-        bands.append(
-            dataclasses.replace(
-                colour,
-                h_lo=(colour.h_lo + max(0, p - SPLIT_HALF_WIDTH)) % 180,
-                h_hi=(colour.h_lo + min(width, p + SPLIT_HALF_WIDTH)) % 180,
-            )
-        )
-    lo = max(colour.v_lo, round(value * (1.0 - VALUE_HALF_SHARE)))
-    hi = min(colour.v_hi, round(value * (1.0 + VALUE_HALF_SHARE)))
-    if lo <= hi:
-        bands.append(dataclasses.replace(colour, v_lo=lo, v_hi=hi))
-    return bands
+    lo = max(colour.v_lo, round(known_value * _KNOWN_VALUE_SHARE))
+    return dataclasses.replace(colour, v_lo=lo) if lo <= colour.v_hi else None
 
 
 def value_peaks(values: np.ndarray, colour: ColourRange) -> list[ColourRange]:
@@ -128,19 +119,24 @@ def split_by_colour(
 
     ``best`` is the window's own (labels, stats, centroids, label, quality, key); a band's
     component (hue bands first, then value bands) replaces it only when its key (quality,
-    nearness to the centre) is higher. The bands are around the marker's colour when it is
-    known (``known_hsv``, from its confident sightings: ``known_bands``), else around the
-    region's main hues and values.
+    nearness to the centre) is higher. The hue bands are around the region's main hues, the
+    value bands around its main values; for a marker whose colour is known (``known_hsv``,
+    from its confident sightings) only the value peak nearest its own value, and a band
+    reaching down to a share of that value (``known_value_band``).
     """
     labels, stats, centroids, j, quality, key = best
-    if known_hsv is not None:
-        bands = known_bands(colour, known_hsv)
+    inside = labels > 0
+    bands = hue_peaks(hsv[:, :, 0][inside], colour)
+    by_value = value_peaks(hsv[:, :, 2][inside], colour)
+    if known_hsv is None:
+        bands += by_value
     else:
-        inside = labels > 0
-        bands = [
-            *hue_peaks(hsv[:, :, 0][inside], colour),
-            *value_peaks(hsv[:, :, 2][inside], colour),
-        ]
+        # Of the region's value peaks only the one nearest the marker's own value (the other
+        # may be the box's), and the band down to a share of that value.
+        value = known_hsv[2]
+        bands += sorted(by_value, key=lambda b: abs(0.5 * (b.v_lo + b.v_hi) - value))[:1]
+        if (band := known_value_band(colour, value)) is not None:
+            bands.append(band)
     for sub in bands:
         sub_labels, sub_stats, sub_centroids = components(hsv, sub, kernel=kernel)
         k, q, sub_key = best_marker_component(
