@@ -147,7 +147,8 @@ def _add_load(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _run_load(args: argparse.Namespace) -> int:
-    from services.load import LoadConfig, LoadError, run_load
+    from services.load import LoadConfig, run_load
+    from services.load_client import LoadError
     from services.load_report import table
 
     try:

@@ -29,7 +29,15 @@ import psutil
 import zenoh
 
 from services import load_report
-from services.load_client import BARRIER_SECS, Phase, PhaseResult, ask, client_main, echo_main
+from services.load_client import (
+    BARRIER_SECS,
+    EchoProcess,
+    LoadError,
+    Phase,
+    PhaseResult,
+    ask,
+    client_main,
+)
 from services.load_requests import Workload, handler_ms, learn_requests, letter_samples, workloads
 from services.supervisor import Supervisor, UpConfig, free_endpoint
 from shared import keys
@@ -47,10 +55,6 @@ SERVICE_OF = {
 #: Calls of each handler timed alone in the runner's process.
 HANDLER_CALLS = 200
 MB = 1024.0 * 1024.0
-
-
-class LoadError(RuntimeError):
-    """The load could not run (a service did not start, a client died); the message says which."""
 
 
 @dataclass
@@ -104,7 +108,7 @@ def run_load(cfg: LoadConfig) -> dict[str, Any]:
                 for k, w in loads.items()
             }
             pids = supervisor.pids()
-            with _Echo(ctx, endpoint, replies) as echo_pid:
+            with EchoProcess(ctx, endpoint, replies) as echo_pid:
                 pids["echo"] = echo_pid
                 measured, per_key = _measure(ctx, cfg, loads=loads, endpoint=endpoint, pids=pids)
             lost = set(names) - set(supervisor.pids())
@@ -155,34 +159,6 @@ def _reply(session: zenoh.Session, key: str, payload: bytes, *, cfg: LoadConfig)
         assert reply.err is not None
         raise LoadError(f"{key} refused the load's request: {reply.err.payload.to_bytes()!r}")
     raise LoadError(f"{key} gave no reply")
-
-
-class _Echo:
-    """The echo process for the block's duration; yields its pid."""
-
-    def __init__(self, ctx: Any, endpoint: str, replies: dict[str, bytes]) -> None:
-        self._ready, self._stop = ctx.Event(), ctx.Event()
-        self._process = ctx.Process(
-            target=echo_main,
-            args=(endpoint,),
-            kwargs={"replies": replies, "ready": self._ready, "stop": self._stop},
-            name="imitate-load-echo",
-        )
-
-    def __enter__(self) -> int:
-        self._process.start()
-        if not self._ready.wait(60):
-            self._process.kill()
-            raise LoadError("the echo process did not start")
-        pid: int = self._process.pid
-        return pid
-
-    def __exit__(self, *_exc: object) -> None:
-        self._stop.set()
-        self._process.join(5)
-        if self._process.is_alive():
-            self._process.kill()
-            self._process.join(1)
 
 
 def _measure(
@@ -283,7 +259,11 @@ def _receive(recv: Any, cfg: LoadConfig) -> PhaseResult:
 def _cpu(
     watched: dict[str, psutil.Process], clients: list[psutil.Process], me: psutil.Process
 ) -> dict[str, float]:
-    """CPU seconds (user + system) used so far by each watched process, the clients, this one."""
+    """CPU seconds (user + system) used so far by each process group and by the rest.
+
+    The groups: each watched process, the clients, this one (the router); ``others`` is what
+    everything else on the machine used (the other work that shares it).
+    """
 
     def used(p: psutil.Process) -> float:
         times = p.cpu_times()
@@ -292,4 +272,7 @@ def _cpu(
     out = {name: used(p) for name, p in watched.items()}
     out["clients"] = sum(used(p) for p in clients)
     out["router"] = used(me)  # the runner hosts the embedded router
+    machine = psutil.cpu_times()
+    busy = sum(machine) - machine.idle - getattr(machine, "iowait", 0.0)
+    out["others"] = busy - sum(out.values())
     return out

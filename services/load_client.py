@@ -26,6 +26,10 @@ from shared.session import client_config, open_session
 BARRIER_SECS = 120.0
 
 
+class LoadError(RuntimeError):
+    """The load could not run (a service did not start, a client died); the message says which."""
+
+
 class Phase(msgspec.Struct, frozen=True):
     """One key's phase for one client."""
 
@@ -152,3 +156,31 @@ def _answer(payload: bytes) -> Any:
             query.reply(query.key_expr, payload, encoding=zenoh.Encoding.APPLICATION_JSON)
 
     return on_query
+
+
+class EchoProcess:
+    """The echo process for the block's duration; yields its pid."""
+
+    def __init__(self, ctx: Any, endpoint: str, replies: dict[str, bytes]) -> None:
+        self._ready, self._stop = ctx.Event(), ctx.Event()
+        self._process = ctx.Process(
+            target=echo_main,
+            args=(endpoint,),
+            kwargs={"replies": replies, "ready": self._ready, "stop": self._stop},
+            name="imitate-load-echo",
+        )
+
+    def __enter__(self) -> int:
+        self._process.start()
+        if not self._ready.wait(60):
+            self._process.kill()
+            raise LoadError("the echo process did not start within 60 s")
+        pid: int = self._process.pid
+        return pid
+
+    def __exit__(self, *_exc: object) -> None:
+        self._stop.set()
+        self._process.join(5)
+        if self._process.is_alive():
+            self._process.kill()
+            self._process.join(1)

@@ -153,6 +153,9 @@ def table(report: dict[str, Any]) -> str:
             f"{entry['handler_ms']['p50']:.3f} ms; ratio without it "
             f"{_r(s['overhead_minus_handler_p50'], 2)}",
             f"  CPU per request: service {cpu['service']} ms, echo {cpu['echo']} ms",
+            f"  CPU seconds while it ran (of {report['secs'] * report['runs'] * machine['cpus']:g} "
+            "on the machine): "
+            + ", ".join(f"{name} {secs:.1f}" for name, secs in entry["cpu_secs"].items()),
         ]
         if total["first_error"]:
             lines.append(f"  first error: {total['first_error']}")

@@ -40,7 +40,7 @@ def test_two_clients_on_ik_get_no_error_and_leave_memory_bounded():
     report = run_load(LoadConfig(clients=2, secs=1.5, keys=[keys.SCHEMA_IK], warmup=3))
     _check(report, clients=2)
     assert set(report["rss_mb"]) == {"schema", "echo"}
-    assert set(report["cpu_secs"]) == {"schema", "echo", "clients", "router"}
+    assert set(report["cpu_secs"]) == {"schema", "echo", "clients", "router", "others"}
 
 
 @pytest.mark.slow
