@@ -3,7 +3,8 @@
 Goals per marker: median error < 1 px, visible markers missed <= 2 %, confidently wrong
 (> 5 px at confidence >= 0.5) <= 1 %, a hidden marker never reported visible. The default run
 checks one short clip per condition on a seed the detector was not tuned on; the slow sweep
-checks 120 frames on each of the report seeds 10-14.
+checks 120 frames on each of seeds 10-14, which the percept was tuned on (the figures on seeds
+never looked at are in services/vision/README.md, and not all of them meet the goals).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import pytest
 from services.vision.check import MarkerScore, check_condition
 from services.vision.conditions import CONDITIONS
 
-REPORT_SEEDS = (10, 11, 12, 13, 14)
+TUNING_SEEDS = (10, 11, 12, 13, 14)
 
 
 def assert_goals(condition: str, m: MarkerScore) -> None:
@@ -34,7 +35,7 @@ def test_every_marker_meets_the_goals_on_a_short_clip(condition: str) -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("condition", list(CONDITIONS))
-def test_every_marker_meets_the_goals_over_the_report_seeds(condition: str) -> None:
-    score = check_condition(condition, seeds=REPORT_SEEDS, num_frames=120)
+def test_every_marker_meets_the_goals_over_the_tuning_seeds(condition: str) -> None:
+    score = check_condition(condition, seeds=TUNING_SEEDS, num_frames=120)
     for marker in score.markers:
         assert_goals(condition, marker)
