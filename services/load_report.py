@@ -91,7 +91,8 @@ def key_entry(
         "runs": per_run,
         "spread": spread(per_run),
         "total": total,
-        "cpu_secs": {name: round(v, 2) for name, v in cpu_secs.items()},
+        # Each group's reads are moments apart: a rest near 0 can come out slightly negative.
+        "cpu_secs": {name: round(max(v, 0.0), 2) for name, v in cpu_secs.items()},
         "cpu_ms_per_request": {
             "service": _per(cpu_secs.get(service, 0.0), total["requests"]),
             "echo": _per(cpu_secs.get("echo", 0.0), echo_requests),
