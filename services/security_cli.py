@@ -10,8 +10,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from shared.access_rules import IDENTITIES
 from shared.config import ConfigError
-from shared.security import IDENTITIES, ensure_security, zenohd_config
+from shared.security import ensure_security, zenohd_config
 from shared.tls import make_certificates
 
 #: Where docker-compose.secure.yml mounts the folder in the router's container.

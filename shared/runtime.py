@@ -22,6 +22,7 @@ import zenoh
 
 from shared import __version__, keys
 from shared.codec import (
+    BAD_REQUEST,
     BUSY,
     INTERNAL,
     RequestError,
@@ -94,6 +95,7 @@ class ServiceRuntime:
         with_key: bool = False,
         allow_empty: bool = False,
         max_bytes: int = MAX_REQUEST_BYTES,
+        exact: bool = False,
     ) -> None:
         """Answer ``key`` with ``handler(request)``, its return value encoded as JSON.
 
@@ -104,6 +106,7 @@ class ServiceRuntime:
         A payload above ``max_bytes`` is refused (``too_large``) before it is read; an empty
         payload is refused unless ``allow_empty`` (set on keys that only read, and on
         ``robot/cmd/stop``), so that a bare ``get`` never becomes a command of defaults.
+        ``exact`` refuses a query that reaches ``key`` through a wildcard (``robot/**``).
         """
         call: Callable[[Any, str], Any] = (
             handler if with_key else (lambda request, _key: handler(request))  # type: ignore[assignment, call-arg]
@@ -119,6 +122,15 @@ class ServiceRuntime:
             return decode_request(data, request_type, allow_empty=allow_empty)
 
         def on_query(query: zenoh.Query) -> None:
+            if exact and str(query.key_expr) != key:
+                with query:
+                    self._count(key, error=True)
+                    message = f"ask {key} by its own key: a wildcard query does not command"
+                    query.reply_err(
+                        RequestError(BAD_REQUEST, message).payload(),
+                        encoding=zenoh.Encoding.APPLICATION_JSON,
+                    )
+                return
             if inline:
                 self._answer(query, read, call, reply_key=reply_key)
                 return

@@ -1,10 +1,9 @@
 """Who may do what on the Zenoh network: identities, their passwords, and the access rules.
 
 Every process of a secured stack logs in with a user name and password (Zenoh's ``usrpwd``
-authentication); the router refuses a session that has none or the wrong one. Its access control
-then lets only the schema and the planner query or put on ``robot/cmd/**``, only the robot serve
-those keys, and everyone else use every other key. An identity the rules do not name can do
-nothing, so adding a user to the dictionary without a rule grants no right by mistake.
+authentication); the router refuses a session that has none or the wrong one. Its access rules
+(``shared/access_rules.py``) then say what each identity may send; an identity they do not name
+can do nothing, so adding a user to the dictionary without a rule grants no right by mistake.
 
 The files live in one folder, made on first use (`ensure_security`): ``users.txt`` (the router's
 dictionary), one ``<identity>.credentials`` per identity (``user:password``), each readable by
@@ -16,32 +15,12 @@ from __future__ import annotations
 import json
 import os
 import secrets
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from shared.access_rules import IDENTITIES, access_control
 from shared.config import ConfigError
-
-#: The identities of a stack: one per service, and ``operator`` for people and their tools
-#: (``imitate query``, the supervisor of ``imitate up --connect``, a Rerun bridge).
-IDENTITIES = ("schema", "planner", "robot", "library", "vision", "operator")
-#: Who may move the robot: the body schema (immediate imitation) and the planner.
-COMMANDERS = ("schema", "planner")
-#: Who answers the command keys.
-ROBOT = "robot"
-COMMAND_KEYS = "robot/cmd/**"
-
-_USE = ["put", "delete", "query"]
-_SERVE = ["declare_queryable", "reply"]
-_WATCH = ["declare_subscriber"]
-_EVERY_MESSAGE = [
-    *_USE,
-    *_SERVE,
-    *_WATCH,
-    "liveliness_token",
-    "liveliness_query",
-    "declare_liveliness_subscriber",
-]
 
 
 @dataclass(frozen=True)
@@ -49,7 +28,8 @@ class Credentials:
     """One identity's user name and password."""
 
     user: str
-    password: str
+    # Kept out of the repr, so that a log line or traceback showing the object does not leak it.
+    password: str = field(repr=False)
 
     @classmethod
     def read(cls, path: Path) -> Credentials:
@@ -112,60 +92,12 @@ def ensure_security(folder: Path) -> SecurityFiles:
 
 
 def _write_private(path: Path, text: str) -> None:
-    # Created readable by the owner only, never briefly readable by others.
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    # The mode of O_CREAT applies to a new file only: an existing one is made private before a
+    # byte is written, and a symbolic link planted in its place is refused, not followed.
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
+    os.fchmod(fd, 0o600)
     with os.fdopen(fd, "w", encoding="utf-8") as out:
         out.write(text)
-    path.chmod(0o600)
-
-
-def _rule(rule_id: str, permission: str, messages: list[str]) -> dict[str, Any]:
-    # A deny is on ingress only, what a session sends to the router; egress stays allowed so
-    # that the robot receives the commanders' queries and the commanders the robot's replies.
-    return {
-        "id": rule_id,
-        "permission": permission,
-        "flows": ["ingress", "egress"] if permission == "allow" else ["ingress"],
-        "messages": messages,
-        "key_exprs": ["**"] if permission == "allow" else [COMMAND_KEYS],
-    }
-
-
-def access_control() -> dict[str, Any]:
-    """Return Zenoh's ``access_control`` section for the stack's `IDENTITIES`.
-
-    A deny rule wins over an allow rule that matches the same message, so each identity gets
-    every key and then loses what it must not do on ``robot/cmd/**``.
-    """
-    others = [i for i in IDENTITIES if i not in COMMANDERS and i != ROBOT]
-    return {
-        "enabled": True,
-        "default_permission": "deny",
-        "rules": [
-            _rule("every key", "allow", _EVERY_MESSAGE),
-            _rule("no robot commands", "deny", _USE),
-            _rule("no robot impersonation", "deny", _SERVE),
-            _rule("no command watching", "deny", _WATCH),
-        ],
-        "subjects": [
-            {"id": "commanders", "usernames": list(COMMANDERS)},
-            {"id": "robot", "usernames": [ROBOT]},
-            {"id": "others", "usernames": others},
-        ],
-        "policies": [
-            {"subjects": ["commanders"], "rules": ["every key", "no robot impersonation"]},
-            {"subjects": ["robot"], "rules": ["every key", "no robot commands"]},
-            {
-                "subjects": ["others"],
-                "rules": [
-                    "every key",
-                    "no robot commands",
-                    "no robot impersonation",
-                    "no command watching",
-                ],
-            },
-        ],
-    }
 
 
 def router_settings(users: Path, *, tls_dir: Path | None = None) -> dict[str, str]:

@@ -20,10 +20,11 @@ from services.robot import node as robot_node
 from services.robot.config import RobotServiceConfig
 from services.security_cli import add_security_commands
 from shared import keys
+from shared.access_rules import COMMAND_KEYS
 from shared.codec import decode, encode
 from shared.messages.library import ClassifyRequest
 from shared.messages.robot import RobotState
-from shared.security import COMMAND_KEYS, SecurityFiles, ensure_security, router_settings
+from shared.security import SecurityFiles, ensure_security, router_settings
 from shared.session import client_config, open_session, router_config
 from shared.tls import make_certificates
 from tests.conftest import free_port
@@ -126,8 +127,7 @@ def test_only_schema_and_planner_command_the_robot_while_others_still_classify(s
         assert [r.ok is not None for r in replies] == [True], f"{identity} cannot stop the robot"
 
 
-def test_a_put_on_the_command_keys_is_dropped_for_those_without_the_right(stack):
-    watcher = stack("schema")
+def _watch(session: zenoh.Session, key_exprs: list[str]):
     seen: list[str] = []
     arrived = threading.Condition()
 
@@ -136,25 +136,66 @@ def test_a_put_on_the_command_keys_is_dropped_for_those_without_the_right(stack)
             seen.append(f"{sample.key_expr}:{sample.payload.to_string()}")
             arrived.notify_all()
 
-    def put_until_seen(session: zenoh.Session, key: str, text: str) -> bool:
+    def put_until_seen(sender: zenoh.Session, key: str, text: str) -> bool:
         # Bounded: a new subscriber reaches every session once; until then a put goes nowhere.
         for _ in range(50):
-            session.put(key, text)
+            sender.put(key, text)
             with arrived:
                 if arrived.wait_for(lambda: f"{key}:{text}" in seen, timeout=0.1):
                     return True
         return False
 
-    subs = [watcher.declare_subscriber(k, on_sample) for k in (COMMAND_KEYS, "test/marker")]
+    subs = [session.declare_subscriber(k, on_sample) for k in key_exprs]
+    return seen, put_until_seen, subs
+
+
+def test_a_put_on_the_command_keys_is_dropped_for_those_without_the_right(stack):
+    # Markers on keys each sender may put on: same session, same router, sent after the put
+    # that is dropped, so when the marker arrives the put before it would have.
+    seen, put_until_seen, subs = _watch(stack("robot"), [COMMAND_KEYS, "percept/marker"])
     planner, operator = stack("planner"), stack("operator")
     assert put_until_seen(planner, keys.ROBOT_CMD_BASE, "planner")
-    assert put_until_seen(operator, "test/marker", "operator")
+    assert put_until_seen(operator, "percept/marker", "operator")
     for _ in range(20):
         operator.put(keys.ROBOT_CMD_BASE, "operator")
-    # Same session, same router, sent after: when this arrives, the puts before it would have.
-    assert put_until_seen(operator, "test/marker", "after")
+    assert put_until_seen(operator, "percept/marker", "after")
     assert put_until_seen(planner, keys.ROBOT_CMD_BASE, "after")
     assert f"{keys.ROBOT_CMD_BASE}:operator" not in seen
+    for sub in subs:
+        sub.undeclare()
+
+
+@pytest.mark.parametrize("wildcard", ["robot/*/stop", "robot/**", "**"])
+def test_a_wildcard_query_reaching_the_command_keys_is_dropped(stack, wildcard):
+    # A rule applies only to keys it includes: "allow **, deny robot/cmd/**" let these through.
+    for identity in ("library", "operator", "schema"):
+        assert answers(stack(identity), wildcard, b"{}") == [], f"{identity} asked {wildcard}"
+
+
+def test_a_wildcard_subscriber_sees_no_command(stack):
+    seen, _put, subs = _watch(stack("library"), ["**", keys.ACTIONS_STATUS])
+    _seen, put_until_seen, more = _watch(stack("operator"), [keys.ACTIONS_STATUS])
+    planner = stack("planner")
+    assert put_until_seen(planner, keys.ACTIONS_STATUS, "ready")
+    for _ in range(20):
+        planner.put(keys.ROBOT_CMD_BASE, "planner")
+    assert put_until_seen(planner, keys.ACTIONS_STATUS, "after")
+    with_marker = [line for line in seen if line.startswith(keys.ACTIONS_STATUS)]
+    assert with_marker, "the library's explicit subscriber got nothing: no control"
+    assert not [line for line in seen if line.startswith("robot/cmd")]
+    for sub in subs + more:
+        sub.undeclare()
+
+
+def test_nobody_poses_as_the_robot_or_vision(stack):
+    watched = [keys.ROBOT_STATE, keys.PERCEPT_TARGET, "library/marker"]
+    seen, put_until_seen, subs = _watch(stack("planner"), watched)
+    library = stack("library")
+    for _ in range(20):
+        library.put(keys.ROBOT_STATE, "fake")
+        library.put(keys.PERCEPT_TARGET, "fake")
+    assert put_until_seen(library, "library/marker", "after")
+    assert not [line for line in seen if line.endswith(":fake")]
     for sub in subs:
         sub.undeclare()
 

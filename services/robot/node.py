@@ -125,12 +125,22 @@ def run(
         # Motion commands are refused while the router is gone; the stop never is.
         gate = CommandGate()
         watch = RouterWatch(session, gate, lambda: handlers.stop(StopCommand()))
-        runtime.add_queryable(keys.ROBOT_CMD_ARM, ArmCommand, gate.wrap(handlers.arm))
-        runtime.add_queryable(keys.ROBOT_CMD_GRIPPER, GripperCommand, gate.wrap(handlers.gripper))
-        runtime.add_queryable(keys.ROBOT_CMD_BASE, BaseCommand, gate.wrap(handlers.base))
+        # Commands only by their own keys: `imitate query 'robot/**' '{...}'` moves nothing.
+        runtime.add_queryable(keys.ROBOT_CMD_ARM, ArmCommand, gate.wrap(handlers.arm), exact=True)
+        runtime.add_queryable(
+            keys.ROBOT_CMD_GRIPPER, GripperCommand, gate.wrap(handlers.gripper), exact=True
+        )
+        runtime.add_queryable(
+            keys.ROBOT_CMD_BASE, BaseCommand, gate.wrap(handlers.base), exact=True
+        )
         # An empty stop stops: whoever reaches for the stop must not be refused for a body.
         runtime.add_queryable(
-            keys.ROBOT_CMD_STOP, StopCommand, handlers.stop, inline=True, allow_empty=True
+            keys.ROBOT_CMD_STOP,
+            StopCommand,
+            handlers.stop,
+            inline=True,
+            allow_empty=True,
+            exact=True,
         )
 
         def health(common: Health) -> RobotHealth:

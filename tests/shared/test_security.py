@@ -7,15 +7,9 @@ import stat
 
 import pytest
 
+from shared.access_rules import COMMANDERS, IDENTITIES, access_control
 from shared.config import ConfigError
-from shared.security import (
-    COMMANDERS,
-    IDENTITIES,
-    Credentials,
-    access_control,
-    endpoint_hosts,
-    ensure_security,
-)
+from shared.security import Credentials, endpoint_hosts, ensure_security
 from shared.tls import subject_alt_names
 
 
@@ -55,25 +49,34 @@ def test_missing_credentials_name_the_file(tmp_path):
         Credentials.read(tmp_path / "absent")
 
 
-def test_only_the_commanders_keep_the_right_to_command_the_robot():
+def test_only_the_commanders_may_query_the_command_keys_and_nobody_may_use_wildcards():
     acl = access_control()
     assert acl["default_permission"] == "deny"
     rules = {r["id"]: r for r in acl["rules"]}
-    subjects = {s["id"]: s["usernames"] for s in acl["subjects"]}
+    assert {r["permission"] for r in rules.values()} == {"allow"}
     may_command = set()
     for policy in acl["policies"]:
-        denied = {
-            m
-            for r in policy["rules"]
-            for m in rules[r]["messages"]
-            if rules[r]["permission"] == "deny"
-        }
-        if "query" not in denied and "put" not in denied:
-            may_command |= {u for s in policy["subjects"] for u in subjects[s]}
+        for rule in (rules[r] for r in policy["rules"]):
+            if "ingress" not in rule["flows"]:
+                continue
+            # No identity may send on a key tree wider than its own: ** would include robot/cmd.
+            assert not {"**", "robot/**", "robot/*"} & set(rule["key_exprs"]), rule["id"]
+            if "query" in rule["messages"] and "robot/cmd/**" in rule["key_exprs"]:
+                may_command |= set(policy["subjects"])
     assert may_command == set(COMMANDERS)
-    named = {u for names in subjects.values() for u in names}
-    assert named == set(IDENTITIES)
+    assert [u for s in acl["subjects"] for u in s["usernames"]] == list(IDENTITIES)
     json.dumps(acl)  # goes into the router's configuration as JSON
+
+
+def test_credentials_keep_the_password_out_of_their_repr():
+    assert "s3cret" not in repr(Credentials("operator", "s3cret"))
+
+
+def test_an_existing_password_file_is_made_private_before_it_is_rewritten(tmp_path):
+    files = ensure_security(tmp_path)
+    files.users.chmod(0o644)
+    ensure_security(tmp_path)
+    assert stat.S_IMODE(files.users.stat().st_mode) == 0o600
 
 
 def test_a_certificate_names_every_host_the_router_is_reached_at():

@@ -166,3 +166,15 @@ def test_a_robot_without_arm_and_gripper_refuses_them_and_health_says_what_it_is
     assert (kind, body["error"]) == ("err", "unreachable") and "CONFIGpac" in body["message"]
     kind, body = ask_raw(client, keys.ROBOT_CMD_ARM, {"joints_rad": [0.1, 0, 0, 0, 0]})
     assert (kind, body["error"]) == ("err", "unreachable") and "ARMINFO" in body["message"]
+
+
+def test_a_wildcard_query_commands_nothing(robot_service, client):
+    watch = robot_service()
+    watch.wait(lambda s: s.connected, within_secs=10)
+    for wildcard in ("robot/cmd/*", "robot/**"):
+        kind, body = ask_raw(client, wildcard, {"v_mps": 0.3})
+        assert kind == "err" and "by its own key" in body["message"], (wildcard, body)
+    assert ask_raw(client, keys.ROBOT_CMD_BASE, {"v_mps": 0.0})[0] == "ok"
+    assert watch.wait(lambda s: s.connected, within_secs=5).v_mps == 0.0
+    health = robot_health(client)
+    assert health.errors >= 2
