@@ -43,10 +43,17 @@ READ_KEYS = [
 #: can pose as another (a fake robot/state, percept/target or health/robot is dropped).
 OWN_KEYS = {
     "schema": ["schema/**", "health/schema"],
-    "planner": ["actions/**", "health/planner"],
+    # The planner publishes the abstract snapshots it generates (percept/state).
+    "planner": ["actions/**", "percept/state", "health/planner"],
     "robot": ["robot/state", "robot/camera", COMMAND_KEYS, "health/robot"],
     "library": ["library/**", "health/library"],
-    "vision": ["percept/**", "health/vision"],
+    "vision": [
+        "percept/markers",
+        "percept/demonstrator",
+        "percept/target",
+        "percept/objects",
+        "health/vision",
+    ],
     "operator": [],
 }
 #: The operator drives the planner and may play a recorded demonstration (``imitate replay``),

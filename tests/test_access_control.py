@@ -173,17 +173,16 @@ def test_a_wildcard_query_reaching_the_command_keys_is_dropped(stack, wildcard):
 
 
 def test_a_wildcard_subscriber_sees_no_command(stack):
-    seen, _put, subs = _watch(stack("library"), ["**", keys.ACTIONS_STATUS])
-    _seen, put_until_seen, more = _watch(stack("operator"), [keys.ACTIONS_STATUS])
+    # The library's explicit subscriber is the control: once the planner's marker reaches it,
+    # a command put before the next marker would have reached its ** subscriber too.
+    seen, put_until_seen, subs = _watch(stack("library"), ["**", keys.ACTIONS_STATUS])
     planner = stack("planner")
     assert put_until_seen(planner, keys.ACTIONS_STATUS, "ready")
     for _ in range(20):
         planner.put(keys.ROBOT_CMD_BASE, "planner")
     assert put_until_seen(planner, keys.ACTIONS_STATUS, "after")
-    with_marker = [line for line in seen if line.startswith(keys.ACTIONS_STATUS)]
-    assert with_marker, "the library's explicit subscriber got nothing: no control"
     assert not [line for line in seen if line.startswith("robot/cmd")]
-    for sub in subs + more:
+    for sub in subs:
         sub.undeclare()
 
 
