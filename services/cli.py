@@ -157,8 +157,12 @@ def _run_up(args: argparse.Namespace) -> int:
         print(f"imitate up: ready: {', '.join(names)} (router {where})", flush=True)
 
     stop = threading.Event()
-    with stop_on_signals(stop):
-        return run_up(cfg, stop=stop, on_ready=ready, duration_secs=args.duration_secs)
+    try:
+        with stop_on_signals(stop):
+            return run_up(cfg, stop=stop, on_ready=ready, duration_secs=args.duration_secs)
+    except ConfigError as exc:
+        print(f"imitate up: {exc}", file=sys.stderr)
+        return 2
 
 
 def _add_query(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

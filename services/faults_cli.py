@@ -56,7 +56,7 @@ def _run_kill(args: argparse.Namespace) -> int:
         rounds = _positive(args.rounds, "--rounds")
         names = [s for s in (args.services or "").split(",") if s] or None
         results = kill_each_service(rounds=rounds, services=names)
-    except (ConfigError, RuntimeError) as exc:
+    except (ConfigError, RuntimeError, ValueError) as exc:
         print(f"imitate faults kill: {exc}", file=sys.stderr)
         return 1
     rows: dict[str, list[Any]] = {}

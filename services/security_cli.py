@@ -58,7 +58,9 @@ def _run_init(args: argparse.Namespace) -> int:
         made = [files.users] + [files.credentials(i) for i in IDENTITIES]
         tls = bool(args.tls_host)
         if tls:
-            made += make_certificates(files.tls, list(args.tls_host))
+            # Loopback too: `imitate up --secure` on this machine dials its router there.
+            hosts = list(dict.fromkeys(["localhost", "127.0.0.1", *args.tls_host]))
+            made += make_certificates(files.tls, hosts)
         listen = args.zenohd_listen or (
             ["tcp/0.0.0.0:7447", "tls/0.0.0.0:7448"] if tls else ["tcp/0.0.0.0:7447"]
         )

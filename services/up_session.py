@@ -14,7 +14,8 @@ from typing import TYPE_CHECKING
 
 import zenoh
 
-from shared.security import endpoint_hosts, ensure_security, router_settings
+from shared.config import ConfigError
+from shared.security import SecurityFiles, endpoint_hosts, ensure_security, router_settings
 from shared.session import ZenohConfig, client_config, router_config
 from shared.tls import make_certificates
 
@@ -54,14 +55,33 @@ def session_config(cfg: UpConfig) -> ZenohConfig:
     """The supervisor's session: the embedded router, or a client (``operator``) of the joined."""
     if cfg.security_dir is None:
         return client_config(cfg.connect) if cfg.connect else router_config(cfg.listen)
+    if cfg.connect:
+        # Joining a router: its passwords and CA are made where it runs, never here, or the
+        # stack would log in with secrets that router has never seen.
+        files = SecurityFiles(cfg.security_dir)
+        if not files.users.exists():
+            raise ConfigError(
+                f"no security folder at {cfg.security_dir}: copy the router's (its users.txt, "
+                "*.credentials and tls/ca.pem) or make one with `imitate security init`"
+            )
+        root_ca = files.tls / "ca.pem" if cfg.tls else None
+        return client_config(
+            cfg.connect, credentials=files.credentials("operator"), tls_root_ca=root_ca
+        )
     files = ensure_security(cfg.security_dir)
     tls_dir = files.tls if cfg.tls else None
     if tls_dir is not None and not (tls_dir / "router.pem").exists():
         make_certificates(tls_dir, endpoint_hosts(cfg.endpoints))
         log.info("made TLS certificates in %s", tls_dir)
-    if cfg.connect:
-        root_ca = None if tls_dir is None else tls_dir / "ca.pem"
-        return client_config(
-            cfg.connect, credentials=files.credentials("operator"), tls_root_ca=root_ca
+    plain = [e for e in cfg.listen if e.startswith("tcp/") and not _loopback_only(e)]
+    if plain:
+        log.warning(
+            "%s carries passwords and data in clear to other machines: listen on tls/ instead",
+            ", ".join(plain),
         )
     return router_config(cfg.listen, security=router_settings(files.users, tls_dir=tls_dir))
+
+
+def _loopback_only(endpoint: str) -> bool:
+    host = endpoint.split("/", 1)[-1].rsplit(":", 1)[0].strip("[]")
+    return host in ("127.0.0.1", "localhost", "::1")

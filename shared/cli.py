@@ -133,14 +133,14 @@ def parse_seeds(text: str) -> list[int]:
     Raises:
         ValueError: not of that form, or a range that runs backwards.
     """
-    seeds: list[int] = []
+    seeds: dict[int, None] = {}  # ordered, and a membership test in O(1)
     for part in (p.strip() for p in text.split(",")):
         low, dash, high = part.partition("-")
         first, last = int(low), int(high) if dash else int(low)
         if last < first:
             raise ValueError(f"seed range {part!r} runs backwards")
-        seeds.extend(s for s in range(first, last + 1) if s not in seeds)
-    return seeds
+        seeds.update(dict.fromkeys(range(first, last + 1)))
+    return list(seeds)
 
 
 def seed_list(text: str) -> list[int]:

@@ -7,21 +7,25 @@ robot (simulator) and the library are real processes that log in with their own 
 from __future__ import annotations
 
 import stat
+import subprocess
+import sys
 import threading
 from collections.abc import Iterator
-from pathlib import Path
 
 import pytest
 import zenoh
 
 from services.query import query
+from services.supervisor import UpConfig
+from services.up_session import session_config
 from shared.codec import decode
+from shared.config import ConfigError
 from shared.messages.robot import RobotState
 from shared.security import SecurityFiles
 from shared.session import client_config, open_session
+from tests.conftest import REPO, free_port
 from tests.fakes.up_stack import start_stack, stop_stack
 
-REPO = Path(__file__).resolve().parents[2]
 LETTER = '{"points": [[0, 0], [0.1, 0.2], [0.2, 0], [0.3, 0.2]]}'
 pytestmark = pytest.mark.timeout(180)
 
@@ -80,3 +84,28 @@ def test_the_operator_classifies_but_only_the_planner_stops_the_robot(secure_sta
         sub.undeclare()
     assert not ask("operator", "robot/cmd/stop")
     assert ask("planner", "robot/cmd/stop")
+
+
+def test_joining_a_router_never_makes_passwords_of_its_own(tmp_path):
+    cfg = UpConfig(connect=["tcp/127.0.0.1:7447"], security_dir=tmp_path / "none")
+    with pytest.raises(ConfigError, match="no security folder"):
+        session_config(cfg)
+    assert not (tmp_path / "none").exists()
+
+
+def test_a_security_folder_that_cannot_be_used_is_a_message_not_a_traceback(tmp_path):
+    folder = tmp_path / "sec"
+    folder.mkdir()
+    (folder / "robot.credentials").write_text("schema:wrong-identity\n")
+    up = subprocess.run(
+        [sys.executable, "-m", "services.cli", "up", "--secure", "--security-dir", str(folder)]
+        + ["--listen", f"tcp/127.0.0.1:{free_port()}", "--services", "schema"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert up.returncode == 2, up.stderr
+    assert "is for 'schema', expected 'robot'" in up.stderr
+    assert "Traceback" not in up.stderr
