@@ -25,8 +25,11 @@ import threading
 import time
 from collections.abc import Sequence
 from multiprocessing.connection import Connection, wait
+from pathlib import Path
 from typing import Any
 
+from services.up_session import secured_router_config
+from shared.config import ConfigError
 from shared.session import DEFAULT_ROUTER, open_session, router_config
 from shared.waits import stop_on_signals, wait_for_stop
 
@@ -35,9 +38,23 @@ log = logging.getLogger("imitate.router")
 _PR_SET_PDEATHSIG = 1
 
 
-def run_router(listen: Sequence[str], *, stop: threading.Event, ready: Any = None) -> None:
-    """Route on ``listen`` until ``stop`` is set; ``ready.set()`` once the router is open."""
-    with open_session(router_config(listen)):
+def run_router(
+    listen: Sequence[str],
+    *,
+    stop: threading.Event,
+    ready: Any = None,
+    security_dir: Path | None = None,
+) -> None:
+    """Route on ``listen`` until ``stop`` is set; ``ready.set()`` once the router is open.
+
+    ``security_dir`` secures it as `imitate up --secure` does (passwords, access rules, TLS).
+    """
+    conf = (
+        router_config(listen)
+        if security_dir is None
+        else secured_router_config(list(listen), security_dir)
+    )
+    with open_session(conf):
         log.info("router listening on %s", ", ".join(listen))
         if ready is not None:
             ready.set()
@@ -143,12 +160,28 @@ def add_router_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
         action="append",
         help=f"endpoint to listen on (repeatable; default {DEFAULT_ROUTER})",
     )
+    parser.add_argument(
+        "--secure",
+        action="store_true",
+        help="passwords and access rules, as `imitate up --secure` (README, Access control)",
+    )
+    parser.add_argument(
+        "--security-dir",
+        type=Path,
+        default=Path("imitate-data/security"),
+        help="folder of the passwords and certificates (default imitate-data/security)",
+    )
     parser.set_defaults(func=_router)
 
 
 def _router(args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s router %(levelname)s %(message)s")
     stop = threading.Event()
-    with stop_on_signals(stop):
-        run_router(args.listen or [DEFAULT_ROUTER], stop=stop)
+    folder = args.security_dir if args.secure else None
+    try:
+        with stop_on_signals(stop):
+            run_router(args.listen or [DEFAULT_ROUTER], stop=stop, security_dir=folder)
+    except ConfigError as exc:
+        print(f"imitate router: {exc}", file=sys.stderr)
+        return 2
     return 0

@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import threading
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import zenoh
@@ -68,18 +69,29 @@ def session_config(cfg: UpConfig) -> ZenohConfig:
         return client_config(
             cfg.connect, credentials=files.credentials("operator"), tls_root_ca=root_ca
         )
-    files = ensure_security(cfg.security_dir)
-    tls_dir = files.tls if cfg.tls else None
+    return secured_router_config(cfg.listen, cfg.security_dir)
+
+
+def secured_router_config(listen: list[str], folder: Path) -> ZenohConfig:
+    """A router on ``listen`` with the passwords and rules of ``folder`` (made on first use).
+
+    ``tls/`` endpoints also get certificates, made for their hosts and loopback when missing.
+
+    Raises:
+        ConfigError: when the folder's files cannot be used, or openssl is missing for TLS.
+    """
+    files = ensure_security(folder)
+    tls_dir = files.tls if any(e.startswith("tls/") for e in listen) else None
     if tls_dir is not None and not (tls_dir / "router.pem").exists():
-        make_certificates(tls_dir, endpoint_hosts(cfg.endpoints))
+        make_certificates(tls_dir, endpoint_hosts(listen))
         log.info("made TLS certificates in %s", tls_dir)
-    plain = [e for e in cfg.listen if e.startswith("tcp/") and not _loopback_only(e)]
+    plain = [e for e in listen if e.startswith("tcp/") and not _loopback_only(e)]
     if plain:
         log.warning(
             "%s carries passwords and data in clear to other machines: listen on tls/ instead",
             ", ".join(plain),
         )
-    return router_config(cfg.listen, security=router_settings(files.users, tls_dir=tls_dir))
+    return router_config(listen, security=router_settings(files.users, tls_dir=tls_dir))
 
 
 def _loopback_only(endpoint: str) -> bool:

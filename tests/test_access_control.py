@@ -269,3 +269,26 @@ def test_tls_links_need_the_stacks_certificate_authority(files):
         with pytest.raises(zenoh.ZError):
             login(endpoint, files, "operator")
         queryable.undeclare()
+
+
+def test_imitate_router_secure_enforces_the_same_login(tmp_path):
+    from services.router import run_router
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    stop, ready = threading.Event(), threading.Event()
+    folder = tmp_path / "security"
+    router = threading.Thread(
+        target=run_router,
+        args=([endpoint],),
+        kwargs={"stop": stop, "ready": ready, "security_dir": folder},
+    )
+    router.start()
+    try:
+        assert ready.wait(10)
+        with pytest.raises(zenoh.ZError):
+            open_session(client_config([endpoint], timeout_secs=1))
+        with login(endpoint, SecurityFiles(folder), "operator") as operator:
+            assert answers(operator, "robot/**") == []
+    finally:
+        stop.set()
+        router.join(10)
