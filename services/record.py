@@ -66,9 +66,12 @@ def record(
     duration_secs: float | None = None,
     max_lines: int | None = None,
     queue_lines: int = RECORD_QUEUE_LINES,
+    credentials: Path | None = None,
+    tls_root_ca: Path | None = None,
 ) -> RecordStats:
     """Write every publication on ``key_exprs`` to ``path`` until stopped (or bounds reached)."""
-    with path.open("wb") as out, open_session(client_config(connect, timeout_secs=10)) as session:
+    conf = client_config(connect, timeout_secs=10, credentials=credentials, tls_root_ca=tls_root_ca)
+    with path.open("wb") as out, open_session(conf) as session:
         writer = _LineWriter(out, max_lines=max_lines, stop=stop)
         # One inbox for every key, so that the file keeps the order the samples came in.
         inbox = Inbox("record", writer.write, capacity=queue_lines, drops="newest")
@@ -155,6 +158,8 @@ def replay(
     speed: float = 1.0,
     stop: threading.Event,
     restamp: bool = False,
+    credentials: Path | None = None,
+    tls_root_ca: Path | None = None,
 ) -> RecordStats:
     """Publish every line of ``path`` again on its key, with the recorded spacing / ``speed``.
 
@@ -164,7 +169,8 @@ def replay(
     if not speed > 0:
         raise ValueError(f"speed must be positive, got {speed}")
     counts: dict[str, int] = {}
-    with path.open("rb") as handle, open_session(client_config(connect, timeout_secs=10)) as s:
+    conf = client_config(connect, timeout_secs=10, credentials=credentials, tls_root_ca=tls_root_ca)
+    with path.open("rb") as handle, open_session(conf) as s:
         publishers: dict[str, zenoh.Publisher] = {}
         first_t: float | None = None
         started = time.monotonic()

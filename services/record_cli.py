@@ -7,6 +7,8 @@ import sys
 import threading
 from pathlib import Path
 
+from shared.cli import add_login_args
+from shared.config import ConfigError
 from shared.session import DEFAULT_ROUTER
 from shared.waits import stop_on_signals
 
@@ -29,6 +31,7 @@ def add_record_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]
         metavar="ENDPOINT",
         help=f"router (default {DEFAULT_ROUTER})",
     )
+    add_login_args(rec)
     rec.set_defaults(func=_run_record)
     play = sub.add_parser("replay", help="play a recorded demonstration back on its keys")
     play.add_argument("file", type=Path, help="a recording from `imitate record`")
@@ -46,6 +49,7 @@ def add_record_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]
         metavar="ENDPOINT",
         help=f"router (default {DEFAULT_ROUTER})",
     )
+    add_login_args(play)
     play.set_defaults(func=_run_replay)
 
 
@@ -53,15 +57,21 @@ def _run_record(args: argparse.Namespace) -> int:
     from services.record import DEFAULT_KEYS, record, summary
 
     stop = threading.Event()
-    with stop_on_signals(stop):
-        stats = record(
-            args.file,
-            connect=args.connect or [DEFAULT_ROUTER],
-            key_exprs=args.key or DEFAULT_KEYS,
-            stop=stop,
-            duration_secs=args.duration_secs,
-            max_lines=args.max_lines,
-        )
+    try:
+        with stop_on_signals(stop):
+            stats = record(
+                args.file,
+                connect=args.connect or [DEFAULT_ROUTER],
+                key_exprs=args.key or DEFAULT_KEYS,
+                stop=stop,
+                duration_secs=args.duration_secs,
+                max_lines=args.max_lines,
+                credentials=_path(args.credentials),
+                tls_root_ca=_path(args.tls_root_ca),
+            )
+    except ConfigError as exc:
+        print(f"imitate record: {exc}", file=sys.stderr)
+        return 1
     print(summary(stats, "recorded"))
     return 0
 
@@ -78,9 +88,16 @@ def _run_replay(args: argparse.Namespace) -> int:
                 speed=args.speed,
                 stop=stop,
                 restamp=args.restamp,
+                credentials=_path(args.credentials),
+                tls_root_ca=_path(args.tls_root_ca),
             )
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, ConfigError) as exc:
         print(f"imitate replay: {exc}", file=sys.stderr)
         return 1
     print(summary(stats, "replayed"))
     return 0
+
+
+def _path(value: str | None) -> Path | None:
+    """A ``--credentials`` / ``--tls-root-ca`` value as the path record and replay take."""
+    return None if value is None else Path(value)
