@@ -10,6 +10,11 @@ services:
     command: ["--config", "/etc/zenoh/security/zenohd.json5"]
     volumes:
       - ./deploy/security:/etc/zenoh/security:ro
+    # tls/ for other machines (`imitate security init deploy/security --tls-host HOST`); the
+    # containers use tcp/router:7447 on compose's own network. The base file also publishes
+    # 7447 on the host: firewall it, or drop that line, where other machines can reach it.
+    ports:
+      - "7448:7448"
 
   robot:
     environment:
