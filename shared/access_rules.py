@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from shared import keys
+
 #: The identities of a stack: one per service, and ``operator`` for people and their tools
 #: (``imitate query``, ``imitate replay``, the supervisor of ``imitate up --connect``).
 IDENTITIES = ("schema", "planner", "robot", "library", "vision", "operator")
@@ -29,30 +31,30 @@ _EVERY = [*_READ, *_SERVE]
 READ_KEYS = [
     "schema/**",
     "library/**",
-    "actions/plan",
-    "actions/complex",
-    "actions/complex/**",
-    "actions/export",
-    "actions/status",
+    keys.ACTIONS_PLAN,
+    keys.ACTIONS_COMPLEX,
+    f"{keys.ACTIONS_COMPLEX}/**",
+    keys.ACTIONS_EXPORT,
+    keys.ACTIONS_STATUS,
     "percept/**",
     "health/**",
-    "robot/state",
-    "robot/camera",
+    keys.ROBOT_STATE,
+    keys.ROBOT_CAMERA,
 ]
 #: Each service publishes, answers and holds its liveliness token on its own keys only, so none
 #: can pose as another (a fake robot/state, percept/target or health/robot is dropped).
 OWN_KEYS = {
-    "schema": ["schema/**", "health/schema"],
+    "schema": ["schema/**", keys.health("schema")],
     # The planner publishes the abstract snapshots it generates (percept/state).
-    "planner": ["actions/**", "percept/state", "health/planner"],
-    "robot": ["robot/state", "robot/camera", COMMAND_KEYS, "health/robot"],
-    "library": ["library/**", "health/library"],
+    "planner": ["actions/**", keys.PERCEPT_STATE, keys.health("planner")],
+    "robot": [keys.ROBOT_STATE, keys.ROBOT_CAMERA, COMMAND_KEYS, keys.health("robot")],
+    "library": ["library/**", keys.health("library")],
     "vision": [
-        "percept/markers",
-        "percept/demonstrator",
-        "percept/target",
-        "percept/objects",
-        "health/vision",
+        keys.PERCEPT_MARKERS,
+        keys.PERCEPT_DEMONSTRATOR,
+        keys.PERCEPT_TARGET,
+        keys.PERCEPT_OBJECTS,
+        keys.health("vision"),
     ],
     "operator": [],
 }
