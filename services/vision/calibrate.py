@@ -31,8 +31,9 @@ from services.vision.calibrate_io import (
     load_positions,
     load_ranges,
 )
-from services.vision.config import MARKER_NAMES, ColourRange, DetectorConfig, VisionConfig
+from services.vision.config import VisionConfig
 from services.vision.detect import Detector, detect, threshold
+from services.vision.detector_config import MARKER_NAMES, ColourRange, DetectorConfig
 
 __all__ = [
     "CalibrationResult",

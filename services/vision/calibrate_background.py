@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from services.vision.config import ColourRange
 from services.vision.detect import threshold
+from services.vision.detector_config import ColourRange
 
 # Extra hue kept on each side of the marker's own hue percentiles, OpenCV hue units (noise,
 # blur and light drift move a marker's hue by a few units).

@@ -7,7 +7,8 @@ import json
 from collections.abc import Mapping
 from pathlib import Path
 
-from services.vision.config import ColourRange, DetectorConfig, VisionConfig
+from services.vision.config import VisionConfig
+from services.vision.detector_config import ColourRange, DetectorConfig
 
 
 def apply_ranges_to_detector(

@@ -24,7 +24,8 @@ import cv2
 import numpy as np
 
 from services.vision.conditions import condition_config
-from services.vision.config import MARKER_NAMES, VisionConfig
+from services.vision.config import VisionConfig
+from services.vision.detector_config import MARKER_NAMES
 from services.vision.pipeline import new_state, process_frame
 from services.vision.render import render
 from services.vision.results import FrameResult

@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from services.vision.colour_masks import BITS_PER_GROUP, build_luts
-from services.vision.config import ColourRange
+from services.vision.detector_config import ColourRange
 from services.vision.marker_regions import label_components
 from services.vision.shape import ShapeLimits
 

@@ -22,8 +22,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from services.vision.body_state import BodyState
-from services.vision.config import MARKER_NAMES, ColourRange, DetectorConfig
 from services.vision.detect import Detector
+from services.vision.detector_config import MARKER_NAMES, ColourRange, DetectorConfig
 
 _MIN_CONFIDENCE = 0.9
 _REFERENCE_FRAMES = 5

@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from services.vision.config import ColourRange
+from services.vision.detector_config import ColourRange
 
 BITS_PER_GROUP = 8
 

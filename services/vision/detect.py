@@ -30,7 +30,7 @@ from services.vision.coarse import (
     window,
 )
 from services.vision.colour_masks import build_luts, colour_bounds, threshold
-from services.vision.config import DetectorConfig
+from services.vision.detector_config import DetectorConfig
 from services.vision.marker_regions import (
     best_marker_component,
     components,

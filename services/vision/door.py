@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 
 from services.vision import scene
-from services.vision.config import MARKER_NAMES
+from services.vision.detector_config import MARKER_NAMES
 from services.vision.door_scene import DoorConfig, DoorGeometry, DoorScript, script
 from services.vision.render import RenderConfig, camera_effects, camera_shake
 from services.vision.truth import GroundTruth, solve_elbow

@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 
 from services.vision.colour_masks import threshold
-from services.vision.config import ColourRange
+from services.vision.detector_config import ColourRange
 from services.vision.shape import ShapeLimits, marker_quality
 
 # A marker's centroid is taken over pixels of at least this share of its median chroma.

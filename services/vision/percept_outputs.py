@@ -11,9 +11,10 @@ from collections.abc import Mapping
 import numpy as np
 
 from services.vision.body import BodyState
-from services.vision.config import MARKER_NAMES, VisionConfig
+from services.vision.config import VisionConfig
 from services.vision.correspondence import ArmTarget, correspond, metres_per_pixel
 from services.vision.detect import Blob
+from services.vision.detector_config import MARKER_NAMES
 from services.vision.objects import ObjectSighting, sight_object
 from services.vision.percept_state import PipelineState
 from services.vision.results import DemonstratorResult, FrameResult, JointResult, MarkerResult

@@ -15,7 +15,7 @@ import dataclasses
 
 import numpy as np
 
-from services.vision.config import ColourRange
+from services.vision.detector_config import ColourRange
 from services.vision.marker_regions import best_marker_component, components
 from services.vision.shape import ShapeLimits
 

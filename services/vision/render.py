@@ -18,7 +18,8 @@ import cv2
 import numpy as np
 
 from services.vision import hard_scene, scene
-from services.vision.config import MARKER_NAMES, CameraConfig
+from services.vision.config import CameraConfig
+from services.vision.detector_config import MARKER_NAMES
 from services.vision.hard_scene import SceneExtras
 from services.vision.truth import (
     GroundTruth,

@@ -23,8 +23,8 @@ import numpy as np
 
 from services.vision.body_state import BodyState
 from services.vision.coarse import CoarseFrame, coarse_frame
-from services.vision.config import MARKER_NAMES
 from services.vision.detect import Blob, Detector, detect_colour, detect_near
+from services.vision.detector_config import MARKER_NAMES
 
 # A candidate this good and this near the prediction is the track's (a good one farther off
 # may be something beside the marker, with the marker merged into a box nearby).

@@ -17,8 +17,9 @@ from services.vision.calibrate import (
     load_positions,
     load_ranges,
 )
-from services.vision.config import DetectorConfig, VisionConfig
+from services.vision.config import VisionConfig
 from services.vision.detect import Detector, detect
+from services.vision.detector_config import DetectorConfig
 from services.vision.pipeline import new_state, process_frame
 from services.vision.render import GroundTruth, RenderConfig, render_lazily
 

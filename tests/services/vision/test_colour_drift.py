@@ -17,8 +17,9 @@ from services.vision.colour_drift import (
     moved_range,
 )
 from services.vision.colour_masks import threshold
-from services.vision.config import ColourRange, VisionConfig
+from services.vision.config import VisionConfig
 from services.vision.detect import Blob, Detector
+from services.vision.detector_config import ColourRange
 from services.vision.pipeline import new_state, process_frame
 from services.vision.scene import MARKER_BGR
 from services.vision.tracking import Track

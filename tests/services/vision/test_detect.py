@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from services.vision.config import ColourRange, DetectorConfig
 from services.vision.detect import Detector, build_luts, detect, threshold
+from services.vision.detector_config import ColourRange, DetectorConfig
 
 GREY = (128, 128, 128)
 RED = (30, 20, 210)

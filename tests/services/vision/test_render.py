@@ -10,8 +10,8 @@ import cv2
 import numpy as np
 import pytest
 
-from services.vision.config import DetectorConfig
 from services.vision.detect import threshold
+from services.vision.detector_config import DetectorConfig
 from services.vision.media import render_video, write_frames
 from services.vision.render import (
     GroundTruth,

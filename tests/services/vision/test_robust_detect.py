@@ -8,8 +8,8 @@ import pytest
 
 from services.vision.calibrate import calibrate, load_marker_area
 from services.vision.conditions import condition_config
-from services.vision.config import DetectorConfig
 from services.vision.detect import Detector, detect, detect_near
+from services.vision.detector_config import DetectorConfig
 from services.vision.render import render
 from services.vision.scene import MARKER_BGR
 from services.vision.shape import ShapeLimits, marker_quality
