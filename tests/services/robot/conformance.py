@@ -236,7 +236,12 @@ def check_failed_reconnects_are_logged(h: Harness) -> None:
         assert len(failed) == 1, seen.lines
         assert re.search(r"attempt 1 to .+ failed: .+; next attempt in \d+\.\d+ s", failed[0])
         h.replug()
-        wait_for(r, lambda o: o.connected, timeout_secs=10.0)
+        # The link is up (connected) a moment before the success is logged: wait for the line.
+        wait_for(
+            r,
+            lambda o: o.connected and any("reconnected after" in x for x in seen.lines),
+            timeout_secs=10.0,
+        )
         after = [re.search(r"reconnected after (\d+) failed", line) for line in seen.lines]
         assert [int(m.group(1)) >= 3 for m in after if m] == [True], seen.lines
     finally:
