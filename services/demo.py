@@ -29,12 +29,13 @@ import zenoh
 
 from services.demo_actions import actions_stage
 from services.demo_door import door_stage
+from services.demo_library import perform_on_arm, teach_letters
 from services.demo_stack import Stack, StackError, demo_stack
 from services.registry import available_services
 from services.schema.config import FitConfig
 from services.schema.loader import load_description
 from services.schema.path import fit_path_to_workspace
-from services.vision.letters import LETTERS, write_letter
+from services.vision.letters import LETTERS
 from shared import keys
 from shared.codec import decode_error, encode
 from shared.messages import RobotState, Target
@@ -258,22 +259,10 @@ def _schema(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
 
 def _learn(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
     """Teach the library every synthetic letter, then classify unseen writers."""
-    for letter in LETTERS:
-        for writer in range(1, cfg.writers + 1):
-            points = write_letter(letter, writer=writer).tolist()
-            client.ask(keys.LIBRARY_LEARN, {"points": points, "label": letter})
-    right = total = 0
-    for letter in LETTERS:
-        for writer in range(cfg.writers + 1, cfg.writers + 3):
-            reply = client.ask(
-                keys.LIBRARY_CLASSIFY, {"points": write_letter(letter, writer=writer).tolist()}
-            )
-            right += reply["label"] == letter
-            total += 1
+    right, total, templates = teach_letters(client, writers=cfg.writers)
     summary.values["library_accuracy"] = right / total
-    templates = client.ask(keys.LIBRARY_TEMPLATES)["templates"]
     summary.add(
-        f"  learnt {len(LETTERS)} letters x {cfg.writers} writers -> {len(templates)} "
+        f"  learnt {len(LETTERS)} letters x {cfg.writers} writers -> {templates} "
         f"templates; unseen writers classified {right}/{total}"
     )
 
@@ -306,7 +295,7 @@ def _recognise(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
     joints = plan["joints"]
     step = max(1, len(joints) // cfg.perform_waypoints)
     waypoints = list(range(0, len(joints), step))
-    errors = _perform(client, [joints[i] for i in waypoints])
+    errors = perform_on_arm(client, [joints[i] for i in waypoints])
     planned = fitted.points_m[waypoints]
     achieved_m = [math.dist(a, b) for a, b in zip(errors, planned.tolist(), strict=True)]
     summary.values["perform_error_m"] = achieved_m
@@ -315,36 +304,3 @@ def _recognise(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
         f"(all reachable: {all(plan['reached'])}); tool within "
         f"{1000 * float(np.median(achieved_m)):.1f} mm (median) of the plan"
     )
-
-
-def _perform(client: Client, waypoints: list[list[float]]) -> list[list[float]]:
-    """Send each waypoint and wait for the arm to get there; return the tool positions reached."""
-    latest: list[RobotState] = []
-    arrived = threading.Condition()
-
-    def on_state(sample: zenoh.Sample) -> None:
-        with arrived:
-            latest[:] = [msgspec.json.decode(sample.payload.to_bytes(), type=RobotState)]
-            arrived.notify_all()
-
-    sub = client.session.declare_subscriber(keys.ROBOT_STATE, on_state)
-    reached: list[list[float]] = []
-    try:
-        for q in waypoints:
-            sent = client.ask(keys.ROBOT_CMD_ARM, {"joints_rad": q})["joints_rad"]
-
-            def there(sent: list[float] = sent) -> bool:
-                state = latest[0] if latest else None
-                return (
-                    state is not None
-                    and not any(state.joints_moving)
-                    and all(abs(a - b) < 0.02 for a, b in zip(state.joints_rad, sent, strict=True))
-                )
-
-            with arrived:
-                arrived.wait_for(there, timeout=3.0)
-                joints = latest[0].joints_rad if latest else sent
-            reached.append(client.ask(keys.SCHEMA_FK, {"joints": list(joints)})["pose"][:3])
-    finally:
-        sub.undeclare()
-    return reached
