@@ -31,8 +31,7 @@ from services.library.node import DB_NAME as LIBRARY_DB
 from services.planner.examples import DOOR_DEMONSTRATION
 from services.planner.node import DB_NAME as PLANNER_DB
 from services.planner.store import ActionStore
-from services.registry import service_main
-from services.supervisor import free_endpoint
+from services.supervisor import child_entry, free_endpoint
 from shared import keys
 from shared.datasets import data_path, open_text
 from shared.session import client_config, open_session, router_config
@@ -150,11 +149,6 @@ def _check(service: Stored, before: Counter[str], after: Counter[str], *, learns
     return ""
 
 
-def _serve(service: str, argv: list[str]) -> None:
-    """Entry point of the spawned service (module level, so that ``spawn`` can pickle it)."""
-    raise SystemExit(service_main(service)(argv))
-
-
 def kill_inside_learns(
     service: Stored, folder: Path, *, runs: int, seed: int = 0, max_delay_secs: float = 1.5
 ) -> list[KillRun]:
@@ -171,7 +165,7 @@ def kill_inside_learns(
     ):
         for run in range(runs):
             before = _stored(service, folder)
-            process = ctx.Process(target=_serve, args=(service, argv), daemon=True)
+            process = ctx.Process(target=child_entry, args=(service, argv), daemon=True)
             process.start()
             if service not in wait_for_services(session, [service], within_secs=60):
                 process.kill()

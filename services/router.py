@@ -15,7 +15,6 @@ that router as a spawned child, for ``imitate faults router`` and the tests.
 from __future__ import annotations
 
 import argparse
-import ctypes
 import logging
 import multiprocessing
 import os
@@ -28,14 +27,13 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
+from services.supervisor import die_with_parent
 from services.up_session import secured_router_config
 from shared.config import ConfigError
 from shared.session import DEFAULT_ROUTER, open_session, router_config
 from shared.waits import stop_on_signals, wait_for_stop
 
 log = logging.getLogger("imitate.router")
-
-_PR_SET_PDEATHSIG = 1
 
 
 def run_router(
@@ -74,8 +72,7 @@ class _SaysReady:
 
 def _router_entry(listen: list[str], ready: Connection) -> None:
     """Entry point of a spawned router process: it goes when its parent goes."""
-    if sys.platform.startswith("linux"):
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    die_with_parent()
     logging.basicConfig(level=logging.WARNING)
     stop = threading.Event()
     with stop_on_signals(stop):

@@ -143,8 +143,8 @@ def die_with_parent() -> None:
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
-def _child_entry(name: str, argv: list[str]) -> None:
-    """Entry point of a spawned service process."""
+def child_entry(name: str, argv: list[str]) -> None:
+    """Entry point of a spawned service process (module level, so that ``spawn`` pickles it)."""
     # Ctrl-C reaches the supervisor only, which stops the services in order (no restart storm).
     os.setpgrp()
     die_with_parent()
@@ -210,7 +210,7 @@ class Supervisor:
 
     def _spawn(self, child: _Child) -> None:
         child.process = self._ctx.Process(
-            target=_child_entry, args=(child.name, child.argv), name=f"imitate-{child.name}"
+            target=child_entry, args=(child.name, child.argv), name=f"imitate-{child.name}"
         )
         child.process.start()
         child.started = time.monotonic()

@@ -3,21 +3,8 @@
 Every field is a plain value in a nested dataclass, so ``shared.config.load_config`` fills it from
 a TOML file, the environment or ``--cfg detector.markers.head.h_lo:20``.
 
-Default HSV ranges (OpenCV units: hue 0..179 is degrees / 2, saturation and value 0..255):
-
-| marker / object | colour  | hue       | saturation | value  |
-|-----------------|---------|-----------|------------|--------|
-| head            | yellow  | 22..36    | >= 120     | >= 80  |
-| neck            | orange  | 8..20     | >= 150     | >= 80  |
-| shoulder        | red     | 170..5    | >= 120     | >= 60  |
-| elbow           | green   | 45..85    | >= 90      | >= 50  |
-| wrist           | blue    | 100..125  | >= 120     | >= 50  |
-| fridge_handle   | magenta | 140..165  | >= 100     | >= 60  |
-| cylinder        | cyan    | 86..98    | >= 120     | >= 60  |
-
-Red wraps through hue 0, written ``h_lo > h_hi``. The saturation floors keep skin (hue 5..20,
-saturation mostly below 140) out of orange and red. Lighting differs between rooms, so
-``services.vision.calibrate`` learns the ranges from one frame.
+The markers' and objects' colours, sizes and shapes, with the default HSV ranges, are in
+``detector_config.py``.
 """
 
 from __future__ import annotations
