@@ -16,7 +16,13 @@ from typing import TYPE_CHECKING
 import zenoh
 
 from shared.config import ConfigError
-from shared.security import SecurityFiles, endpoint_hosts, ensure_security, router_settings
+from shared.security import (
+    SecurityFiles,
+    endpoint_host,
+    endpoint_hosts,
+    ensure_security,
+    router_settings,
+)
 from shared.session import ZenohConfig, client_config, router_config
 from shared.tls import make_certificates
 
@@ -95,5 +101,4 @@ def secured_router_config(listen: list[str], folder: Path) -> ZenohConfig:
 
 
 def _loopback_only(endpoint: str) -> bool:
-    host = endpoint.split("/", 1)[-1].rsplit(":", 1)[0].strip("[]")
-    return host in ("127.0.0.1", "localhost", "::1")
+    return endpoint_host(endpoint) in ("127.0.0.1", "localhost", "::1")

@@ -119,13 +119,14 @@ def router_settings(users: Path, *, tls_dir: Path | None = None) -> dict[str, st
     return settings
 
 
-def client_settings(credentials: Credentials, *, tls_root_ca: Path | None = None) -> dict[str, str]:
-    """Return the JSON5 settings that log a session in (and trust the stack's CA over TLS)."""
-    settings = {
-        "transport/auth/usrpwd": json.dumps(
-            {"user": credentials.user, "password": credentials.password}
-        )
-    }
+def client_settings(
+    credentials: Credentials | None, *, tls_root_ca: Path | None = None
+) -> dict[str, str]:
+    """Return the JSON5 settings that log a session in and trust the stack's CA over TLS."""
+    settings = {}
+    if credentials is not None:
+        login = {"user": credentials.user, "password": credentials.password}
+        settings["transport/auth/usrpwd"] = json.dumps(login)
     if tls_root_ca is not None:
         settings["transport/link/tls/root_ca_certificate"] = json.dumps(str(tls_root_ca))
     return settings
@@ -162,9 +163,13 @@ def endpoint_hosts(endpoints: list[str]) -> list[str]:
     name to `shared.tls.make_certificates` (``imitate security init --tls-host``) for that.
     """
     hosts = ["localhost", "127.0.0.1"]
-    for endpoint in endpoints:
-        address = endpoint.split("/", 1)[-1].split("#", 1)[0]
-        host = address.rsplit(":", 1)[0].strip("[]")
+    for host in map(endpoint_host, endpoints):
         if host and host not in hosts and host not in ("0.0.0.0", "::"):
             hosts.append(host)
     return hosts
+
+
+def endpoint_host(endpoint: str) -> str:
+    """The host of ``proto/host:port[#options]``, IPv6 brackets removed."""
+    address = endpoint.split("/", 1)[-1].split("#", 1)[0]
+    return address.rsplit(":", 1)[0].strip("[]")

@@ -78,11 +78,9 @@ def make_config(cfg: ZenohConfig) -> zenoh.Config:
         conf.insert_json5("connect/timeout_ms", json.dumps(timeout_ms))
         conf.insert_json5("connect/retry", json.dumps(RECONNECT_RETRY))
     settings = dict(cfg.extra)
-    if cfg.credentials is not None:
-        root_ca = None if cfg.tls_root_ca is None else Path(cfg.tls_root_ca)
-        settings |= client_settings(Credentials.read(Path(cfg.credentials)), tls_root_ca=root_ca)
-    elif cfg.tls_root_ca is not None:
-        settings["transport/link/tls/root_ca_certificate"] = json.dumps(cfg.tls_root_ca)
+    credentials = None if cfg.credentials is None else Credentials.read(Path(cfg.credentials))
+    root_ca = None if cfg.tls_root_ca is None else Path(cfg.tls_root_ca)
+    settings |= client_settings(credentials, tls_root_ca=root_ca)
     for key, value in settings.items():
         conf.insert_json5(key, value)
     return conf
