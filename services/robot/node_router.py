@@ -11,7 +11,9 @@ after its lease (10 s by default) when the network goes quiet; the base command 
 (0.5 s) stops a moving base in that second case before. Commands are refused (``unreachable``)
 from the loss until a router is back, and none is queued meanwhile, so nothing asked before
 the loss is acted on after it: a command that was already running when the router went is
-followed by a second stop once it has finished.
+followed by a second stop once it has finished, unless a command has been taken since the router
+came back (its sender, who can watch the robot again, is then in charge, and the second stop
+would cancel what it asked).
 """
 
 from __future__ import annotations
@@ -38,13 +40,17 @@ WAIT_SLICE_SECS = 0.1
 
 
 class CommandGate:
-    """Lets commands through while the router is there; counts those running."""
+    """Lets commands through while the router is there; counts those running, by outage."""
 
     def __init__(self) -> None:
         """Open: the service starts with its router (the session opened through it)."""
         self._cond = threading.Condition()
         self._offline = False
-        self._running = 0
+        # Commands are counted by the era they started in; each loss of the router ends one, so
+        # that a command taken after the router came back is told from one running at the loss.
+        self._era = 0
+        self._running: dict[int, int] = {}
+        self._taken_in_era = False
 
     def wrap(self, handler: Callable[[Req], Rep]) -> Callable[[Req], Rep]:
         """``handler`` refused with ``unreachable`` while the router is gone."""
@@ -57,12 +63,16 @@ class CommandGate:
                         "the robot service lost its Zenoh router and holds the robot stopped; "
                         "send the command again once the router is back",
                     )
-                self._running += 1
+                era = self._era
+                self._taken_in_era = True
+                self._running[era] = self._running.get(era, 0) + 1
             try:
                 return handler(request)
             finally:
                 with self._cond:
-                    self._running -= 1
+                    self._running[era] -= 1
+                    if not self._running[era]:
+                        del self._running[era]
                     self._cond.notify_all()
 
         return gated
@@ -71,12 +81,21 @@ class CommandGate:
         """Refuse commands from now on; returns how many were running at that moment."""
         with self._cond:
             self._offline = True
-            return self._running
+            self._era += 1
+            self._taken_in_era = False
+            return sum(self._running.values())
 
     def drain(self, timeout_secs: float) -> bool:
-        """Wait until no command is running; False when one still is after ``timeout_secs``."""
+        """Wait until no command from before the last loss runs; False if one does at timeout."""
         with self._cond:
-            return self._cond.wait_for(lambda: self._running == 0, timeout_secs)
+            return self._cond.wait_for(
+                lambda: not any(era < self._era for era in self._running), timeout_secs
+            )
+
+    def taken_since_loss(self) -> bool:
+        """True when a command has started since the router came back after its last loss."""
+        with self._cond:
+            return self._taken_in_era
 
     def open(self) -> None:
         """Let commands through again."""
@@ -171,6 +190,9 @@ class RouterWatch:
             # A command that was running at the loss may reach the robot after that stop.
             if not self._gate.drain(DRAIN_SECS):
                 log.warning("a command still runs %.1f s after the router was lost", DRAIN_SECS)
+            if self._gate.taken_since_loss():
+                log.info("a command from before the router's loss finished after a newer one")
+                continue
             self._stop("a command finished after the router was lost")
 
     def _stop(self, why: str) -> None:

@@ -206,3 +206,46 @@ def test_a_command_running_when_the_router_goes_is_followed_by_a_second_stop():
     finally:
         release.set()
         watch.close()
+
+
+def test_no_second_stop_cancels_a_command_taken_after_the_router_came_back(caplog):
+    info = FakeInfo()
+    gate, stops, release, entered = CommandGate(), [], threading.Event(), threading.Event()
+    stopped = threading.Condition()
+
+    def stop_robot() -> None:
+        with stopped:
+            stops.append("stop")
+            stopped.notify_all()
+
+    def slow_command(_request: object) -> str:
+        entered.set()
+        release.wait(5)
+        return "sent"
+
+    watch = RouterWatch(type("S", (), {"info": info})(), gate, stop_robot)  # type: ignore[arg-type]
+    watch.start()
+    caplog.set_level("INFO", logger="services.robot.node_router")
+    try:
+        old = threading.Thread(target=gate.wrap(slow_command), args=(None,))
+        old.start()
+        assert entered.wait(5)
+        info.routers = []
+        info.router_event(zenoh.SampleKind.DELETE, "r1")
+        with stopped:
+            assert stopped.wait_for(lambda: stops == ["stop"], 5)
+        # The router is back before the old command finished, and a commander sends a new one.
+        info.routers = ["r2"]
+        info.router_event(zenoh.SampleKind.PUT, "r2")
+        assert gate.wrap(lambda _r: "new target")(None) == "new target"
+        release.set()
+        old.join(5)
+
+        def decided() -> bool:
+            return "finished after a newer one" in caplog.text or len(stops) > 1
+
+        wait_until(decided, 5, "the watch's decision")
+        assert stops == ["stop"], "the second stop would have cancelled the new command"
+    finally:
+        release.set()
+        watch.close()
