@@ -12,6 +12,7 @@ import logging
 import sys
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import zenoh
 
@@ -22,11 +23,14 @@ from services.record_cli import add_record_commands
 from services.registry import available_services, has_module, service_main
 from services.router import add_router_command
 from services.security_cli import add_security_commands
-from shared.cli import add_login_args
+from shared.cli import add_login_args, add_namespace_arg
 from shared.config import ConfigError
 from shared.rerun_log import RerunSink
 from shared.session import DEFAULT_ROUTER
 from shared.waits import stop_on_signals
+
+if TYPE_CHECKING:
+    from services.supervisor import UpConfig
 
 BENCHMARKS = ("schema", "robot", "vision", "library", "planner")
 
@@ -132,28 +136,24 @@ def _add_up(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         type=Path,
         help="folder of the passwords and certificates, made on first use (DATA_DIR/security)",
     )
+    add_namespace_arg(up)
     up.add_argument("--services", help="comma-separated subset of services to start")
     up.add_argument("--duration-secs", type=float, help="stop after this long")
     up.set_defaults(func=_run_up)
 
 
 def _run_up(args: argparse.Namespace) -> int:
-    from services.supervisor import UpConfig, run_up  # keeps --help fast
+    from services.supervisor import run_up  # keeps --help fast
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s up %(levelname)s %(message)s")
-    cfg = UpConfig(
-        listen=args.listen or [DEFAULT_ROUTER],
-        connect=args.connect or [],
-        robot=args.robot,
-        rerun=str(args.rerun),
-        data_dir=args.data_dir,
-        arm=args.arm,
-        services=[s for s in (args.services or "").split(",") if s],
-        security_dir=(args.security_dir or args.data_dir / "security") if args.secure else None,
-    )
+    try:
+        cfg = _up_config(args)
+    except ValueError as exc:
+        print(f"imitate up: {exc}", file=sys.stderr)
+        return 2
 
     def ready(names: list[str]) -> None:
-        where = ", ".join(cfg.endpoints)
+        where = ", ".join(cfg.endpoints) + (f", namespace {cfg.namespace}" if cfg.namespace else "")
         print(f"imitate up: ready: {', '.join(names)} (router {where})", flush=True)
 
     stop = threading.Event()
@@ -163,6 +163,22 @@ def _run_up(args: argparse.Namespace) -> int:
     except ConfigError as exc:
         print(f"imitate up: {exc}", file=sys.stderr)
         return 2
+
+
+def _up_config(args: argparse.Namespace) -> UpConfig:
+    from services.supervisor import UpConfig  # keeps --help fast
+
+    return UpConfig(
+        listen=args.listen or [DEFAULT_ROUTER],
+        connect=args.connect or [],
+        robot=args.robot,
+        rerun=str(args.rerun),
+        data_dir=args.data_dir,
+        arm=args.arm,
+        services=[s for s in (args.services or "").split(",") if s],
+        security_dir=(args.security_dir or args.data_dir / "security") if args.secure else None,
+        namespace=args.namespace,
+    )
 
 
 def _add_query(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -183,6 +199,7 @@ def _add_query(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     query.add_argument("--timeout-secs", type=float, default=5.0, help="reply timeout (5 s)")
     add_login_args(query)
+    add_namespace_arg(query)
     query.set_defaults(func=_run_query)
 
 
@@ -197,6 +214,7 @@ def _run_query(args: argparse.Namespace) -> int:
             timeout_secs=args.timeout_secs,
             credentials=args.credentials and Path(args.credentials),
             tls_root_ca=args.tls_root_ca and Path(args.tls_root_ca),
+            namespace=args.namespace,
         )
     except ConfigError as exc:
         print(f"imitate query: {exc}", file=sys.stderr)

@@ -34,6 +34,7 @@ def query(
     timeout_secs: float = 5.0,
     credentials: Path | None = None,
     tls_root_ca: Path | None = None,
+    namespace: str | None = None,
 ) -> QueryOutcome:
     """Send one query to ``key`` through the router at ``connect`` and collect every answer.
 
@@ -50,7 +51,11 @@ def query(
     replies: list[str] = []
     errors: list[str] = []
     conf = client_config(
-        connect, timeout_secs=timeout_secs, credentials=credentials, tls_root_ca=tls_root_ca
+        connect,
+        timeout_secs=timeout_secs,
+        credentials=credentials,
+        tls_root_ca=tls_root_ca,
+        namespace=namespace,
     )
     with open_session(conf) as session:
         answers = session.get(

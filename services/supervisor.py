@@ -29,6 +29,7 @@ from shared import keys, rerun_log
 from shared.security import SecurityFiles
 from shared.session import (
     DEFAULT_ROUTER,
+    check_namespace,
     open_session,
 )
 
@@ -75,11 +76,18 @@ class UpConfig:
     # Authentication and access rules (shared/security.py) kept in this folder, made on first
     # use; None runs an open stack. `tls/` endpoints also get certificates from its tls/.
     security_dir: Path | None = None
+    # Zenoh's namespace of this stack (one per robot on a shared router); None: no namespace.
+    namespace: str | None = None
 
     def __post_init__(self) -> None:
         unknown = set(self.services) - set(available_services())
         if unknown:
             raise ValueError(f"unknown services {sorted(unknown)}; have {available_services()}")
+        if self.namespace is not None:
+            check_namespace(self.namespace)
+            if self.security_dir is not None:
+                # The access rules name the contract's keys; under a namespace no rule would match.
+                raise ValueError("--namespace does not work with --secure yet")
         if not self.connect and not self.listen:
             raise ValueError("give --listen for the embedded router or --connect to join one")
 
@@ -111,6 +119,8 @@ def child_argv(name: str, cfg: UpConfig, *, rerun_sink: str) -> list[str]:
     for endpoint in cfg.endpoints:
         argv += ["--connect", _loopback(endpoint)]
     argv += ["--rerun", rerun_sink, "--log-level", cfg.log_level]
+    if cfg.namespace is not None:
+        argv += ["--namespace", cfg.namespace]
     if cfg.security_dir is not None:
         argv += ["--credentials", str(SecurityFiles(cfg.security_dir).credentials(name))]
         if cfg.tls:

@@ -61,7 +61,10 @@ class ReadyWatch:
 def session_config(cfg: UpConfig) -> ZenohConfig:
     """The supervisor's session: the embedded router, or a client (``operator``) of the joined."""
     if cfg.security_dir is None:
-        return client_config(cfg.connect) if cfg.connect else router_config(cfg.listen)
+        # The namespace on the supervisor's session too, so that it sees its own stack's tokens.
+        if cfg.connect:
+            return client_config(cfg.connect, namespace=cfg.namespace)
+        return router_config(cfg.listen, namespace=cfg.namespace)
     if cfg.connect:
         # Joining a router: its passwords and CA are made where it runs, never here, or the
         # stack would log in with secrets that router has never seen.

@@ -16,13 +16,14 @@ from typing import TypeVar
 
 from shared.config import load_config, parse_overrides
 from shared.rerun_log import RerunSink
-from shared.session import DEFAULT_ROUTER, ZenohConfig
+from shared.session import DEFAULT_ROUTER, ZenohConfig, check_namespace
 
 C = TypeVar("C")
 
-#: Environment variables that stand for ``--credentials`` and ``--tls-root-ca``.
+#: Environment variables that stand for ``--credentials``, ``--tls-root-ca`` and ``--namespace``.
 CREDENTIALS_ENV = "IMITATE_CREDENTIALS"
 TLS_ROOT_CA_ENV = "IMITATE_TLS_ROOT_CA"
+NAMESPACE_ENV = "IMITATE_NAMESPACE"
 
 
 def add_common_args(parser: argparse.ArgumentParser) -> None:
@@ -59,6 +60,7 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
         help="how long to wait for the router at start; negative waits for ever (default)",
     )
     add_login_args(zenoh_group)
+    add_namespace_arg(zenoh_group)
     conf = parser.add_argument_group("configuration")
     conf.add_argument("--config", metavar="FILE", help="TOML file of the service's settings")
     conf.add_argument(
@@ -96,6 +98,26 @@ def add_login_args(group: argparse._ActionsContainer) -> None:
     )
 
 
+def add_namespace_arg(group: argparse._ActionsContainer) -> None:
+    """Add ``--namespace``: Zenoh's namespace, one per robot's stack on a shared router."""
+    group.add_argument(
+        "--namespace",
+        metavar="NAME",
+        type=namespace_arg,
+        default=os.environ.get(NAMESPACE_ENV),
+        help="Zenoh namespace of this robot's stack, e.g. lab/pioneer1: its keys go out under "
+        f"it and other stacks' keys stay apart (default ${NAMESPACE_ENV}, or none)",
+    )
+
+
+def namespace_arg(text: str) -> str:
+    """`shared.session.check_namespace` as an argparse ``type``: a bad name is a usage error."""
+    try:
+        return check_namespace(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from exc
+
+
 def zenoh_config(args: argparse.Namespace) -> ZenohConfig:
     """Return the Zenoh configuration the shared flags ask for."""
     return ZenohConfig(
@@ -106,6 +128,7 @@ def zenoh_config(args: argparse.Namespace) -> ZenohConfig:
         connect_timeout_secs=args.connect_timeout_secs,
         credentials=args.credentials,
         tls_root_ca=args.tls_root_ca,
+        namespace=args.namespace,
     )
 
 

@@ -52,6 +52,10 @@ class ZenohConfig:
     credentials: str | None = None
     # The certificate authority that signed the router's certificate, for `tls/` endpoints.
     tls_root_ca: str | None = None
+    # Zenoh's own namespace (its `namespace` setting): every key this session uses goes out
+    # under it and comes in without it, so stacks of several robots on one router stay apart
+    # while each service keeps the contract's keys. None: no namespace.
+    namespace: str | None = None
 
     def __post_init__(self) -> None:
         if self.mode not in ("router", "peer", "client"):
@@ -63,6 +67,23 @@ class ZenohConfig:
         for endpoint in [*self.connect, *self.listen]:
             if "/" not in endpoint:
                 raise ValueError(f"endpoint {endpoint!r} lacks a protocol, e.g. tcp/host:7447")
+        if self.namespace is not None:
+            check_namespace(self.namespace)
+
+
+def check_namespace(namespace: str) -> str:
+    """Return ``namespace`` if Zenoh takes it as one: plain chunks, no wildcard, no empty chunk.
+
+    Raises:
+        ValueError: when it is not, with the reason.
+    """
+    chunks = namespace.split("/")
+    if not namespace or any(not c or any(ch in c for ch in "*$?#") for c in chunks):
+        raise ValueError(
+            f"namespace {namespace!r} must be chunks like lab/pioneer1: no '*', '$', '?', '#', "
+            "and no empty chunk or leading or trailing '/'"
+        )
+    return namespace
 
 
 def make_config(cfg: ZenohConfig) -> zenoh.Config:
@@ -83,6 +104,8 @@ def make_config(cfg: ZenohConfig) -> zenoh.Config:
     settings |= client_settings(credentials, tls_root_ca=root_ca)
     for key, value in settings.items():
         conf.insert_json5(key, value)
+    if cfg.namespace is not None:
+        conf.insert_json5("namespace", json.dumps(cfg.namespace))
     return conf
 
 
@@ -96,6 +119,7 @@ def router_config(
     *,
     connect: Sequence[str] = (),
     security: Mapping[str, str] | None = None,
+    namespace: str | None = None,
 ) -> ZenohConfig:
     """Return the configuration of an embedded router listening on ``listen``.
 
@@ -110,6 +134,7 @@ def router_config(
         connect=list(connect),
         connect_timeout_secs=0,
         extra=extra | dict(security or {}),
+        namespace=namespace,
     )
 
 
@@ -119,11 +144,12 @@ def client_config(
     timeout_secs: float = -1.0,
     credentials: Path | None = None,
     tls_root_ca: Path | None = None,
+    namespace: str | None = None,
 ) -> ZenohConfig:
     """Return the configuration of a client of the router(s) at ``connect``.
 
     ``credentials`` is the `user:password` file of a secured stack; ``tls_root_ca`` the CA
-    certificate that ``tls/`` endpoints are checked against.
+    certificate that ``tls/`` endpoints are checked against; ``namespace`` Zenoh's namespace.
     """
     return ZenohConfig(
         mode="client",
@@ -131,4 +157,5 @@ def client_config(
         connect_timeout_secs=timeout_secs,
         credentials=None if credentials is None else str(credentials),
         tls_root_ca=None if tls_root_ca is None else str(tls_root_ca),
+        namespace=namespace,
     )

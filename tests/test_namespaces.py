@@ -1,0 +1,119 @@
+"""Several robots on one router: `imitate up --namespace` keeps each stack's keys apart.
+
+Two stacks (robot on the simulator + schema) join one router, each under its own Zenoh
+namespace. A demonstrator's target published in one namespace moves that stack's robot only;
+each namespace sees its own health tokens under the contract's plain keys, and the router sees
+them under the namespace.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import msgspec
+import pytest
+import zenoh
+
+from shared import keys
+from shared.codec import encode
+from shared.messages import RobotState, Target
+from shared.session import client_config, open_session
+from tests.fakes.up_stack import Stack, start_stack, stop_stack
+from tests.fakes.zenoh_client import ask, wait_for_match, wait_for_tokens
+
+NAMESPACES = ("lab/pioneer1", "lab/pioneer2")
+#: A joint that moved by more than this was commanded (tick rounding is ~0.006 rad).
+MOVED_RAD = 0.05
+
+
+@pytest.fixture
+def stacks(router_endpoint: str, tmp_path: Path) -> Iterator[dict[str, Stack]]:
+    started: dict[str, Stack] = {}
+    try:
+        for index, namespace in enumerate(NAMESPACES):
+            extra = ["--connect", router_endpoint, "--namespace", namespace]
+            extra += ["--services", "robot,schema"]
+            started[namespace] = start_stack(tmp_path / f"stack{index}", extra=extra)
+        yield started
+    finally:
+        for stack in started.values():
+            stop_stack(stack)
+
+
+class Joints:
+    """The latest ``robot/state`` joints of one namespace, and whether they left their start."""
+
+    def __init__(self) -> None:
+        self.start: list[float] | None = None
+        self.latest: list[float] | None = None
+        self.moved = threading.Event()
+
+    def on_sample(self, sample: zenoh.Sample) -> None:
+        state = msgspec.json.decode(sample.payload.to_bytes(), type=RobotState)
+        if not state.connected:
+            return
+        self.start = self.start or list(state.joints_rad)
+        self.latest = list(state.joints_rad)
+        if max(abs(a - b) for a, b in zip(self.latest, self.start, strict=True)) > MOVED_RAD:
+            self.moved.set()
+
+
+def _session(endpoint: str, namespace: str | None = None) -> zenoh.Session:
+    return open_session(client_config([endpoint], timeout_secs=5, namespace=namespace))
+
+
+def test_two_namespaced_stacks_on_one_router_each_command_only_their_own_robot(
+    stacks, router_endpoint
+):
+    first, second = NAMESPACES
+    with (
+        _session(router_endpoint, first) as one,
+        _session(router_endpoint, second) as two,
+        _session(router_endpoint) as plain,
+    ):
+        # Each namespace sees its own services under the contract's keys.
+        for session in (one, two):
+            assert wait_for_tokens(session, ["robot", "schema"], within_secs=30) == {
+                "robot",
+                "schema",
+            }
+        # Outside any namespace there is no plain health/robot, only the namespaced ones.
+        tokens = {str(r.ok.key_expr) for r in plain.liveliness().get("**", timeout=2) if r.ok}
+        assert {f"{ns}/{keys.health(s)}" for ns in NAMESPACES for s in ("robot", "schema")} <= (
+            tokens
+        )
+        assert keys.health("robot") not in tokens
+        assert ask(one, keys.health("robot"))["service"] == "robot"
+        joints = {ns: Joints() for ns in NAMESPACES}
+        subscribers = [
+            one.declare_subscriber(keys.ROBOT_STATE, joints[first].on_sample),
+            two.declare_subscriber(keys.ROBOT_STATE, joints[second].on_sample),
+        ]
+        publisher = one.declare_publisher(keys.PERCEPT_TARGET)
+        try:
+            assert wait_for_match(publisher)
+            # A hand moving sideways in front of the arm, at a camera's pace, in the first
+            # namespace only; bounded, and done once its robot moved.
+            for seq in range(600):
+                pose = [0.3, -0.1 + 0.002 * (seq % 100), 0.1, 0.0, 0.0, 0.0]
+                publisher.put(encode(Target(t=time.time(), seq=seq, pose=pose, confidence=1.0)))
+                if joints[first].moved.wait(1 / 30):
+                    break
+            assert joints[first].moved.is_set(), "the first stack's robot never followed"
+            # The second robot saw no command: its joints are where they started.
+            still = joints[second]
+            assert still.start is not None and still.latest is not None
+            assert max(abs(a - b) for a, b in zip(still.latest, still.start, strict=True)) < (
+                MOVED_RAD
+            )
+            # Only the first schema followed: the second's inbox never held a target.
+            buffers = ask(two, keys.health("schema"))["buffers"]
+            target_inbox = next(b for b in buffers if b["name"] == keys.PERCEPT_TARGET)
+            assert target_inbox["high_water"] == 0
+        finally:
+            publisher.undeclare()
+            for subscriber in subscribers:
+                subscriber.undeclare()
