@@ -13,10 +13,15 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from shared.config import ConfigError
 from shared.datasets import DATASETS, data_path
 
 if TYPE_CHECKING:
+    from services.library.config import LibraryConfig
     from services.library.samples import Sample
+
+
+LEFT_OUT_HELP = "openset, cross: comma-separated labels never learnt ('' for none in cross)"
 
 
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -33,13 +38,14 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "novelty detection, false rejects and AUROC.",
     )
     ev.add_argument("data", help="a data set's name (e.g. chartraj_half) or a JSON-lines file")
-    ev.add_argument("--protocol", choices=("split", "online", "openset"), default="split")
+    ev.add_argument("--protocol", choices=("split", "online", "openset", "cross"), default="split")
     ev.add_argument("--classes", help="comma-separated labels to keep (default all)")
     ev.add_argument("--per-class", type=int, help="at most this many samples per label")
     ev.add_argument("--seed", type=int, default=0, help="seed of every random choice (0)")
-    ev.add_argument("--left-out", help="openset: comma-separated labels never learnt")
+    ev.add_argument("--left-out", help=LEFT_OUT_HELP)
     ev.add_argument("--writers", help="comma-separated writers to keep (e.g. drop a pilot)")
     _split_option(ev, default="all")
+    _config_options(ev)
     ev.add_argument("--json", action="store_true", help="print one JSON object")
     ev.set_defaults(func=_eval)
     rep = cmds.add_parser(
@@ -52,13 +58,16 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     )
     rep.add_argument("data", help="a data set's name (e.g. chartraj_half) or a JSON-lines file")
     rep.add_argument(
-        "--protocols", default="split", help="comma-separated: split, online, openset (split)"
+        "--protocols",
+        default="split",
+        help="comma-separated: split, online, openset, cross (split)",
     )
     rep.add_argument("--seeds", default="0-4", help="e.g. 0-4 or 0,3,7 (0-4)")
     rep.add_argument("--classes", help="comma-separated labels to keep (default all)")
     rep.add_argument("--per-class", type=int, help="at most this many samples per label")
-    rep.add_argument("--left-out", help="openset: comma-separated labels never learnt")
+    rep.add_argument("--left-out", help=LEFT_OUT_HELP)
     _split_option(rep, default="report")
+    _config_options(rep)
     rep.add_argument("--no-baseline", action="store_true", help="do not run 1-NN DTW")
     rep.add_argument("--json", action="store_true", help="print one JSON object")
     rep.set_defaults(func=_report)
@@ -73,12 +82,60 @@ def _split_option(parser: argparse.ArgumentParser, *, default: str) -> None:
     )
 
 
+def _config_options(parser: argparse.ArgumentParser) -> None:
+    """The library's configuration as ``imitate serve library`` takes it, and the cross split."""
+    parser.add_argument(
+        "--config", metavar="FILE", help="TOML file of the library's settings (as serve takes)"
+    )
+    parser.add_argument(
+        "--cfg",
+        action="append",
+        metavar="KEY:VALUE",
+        help="one setting, repeatable, e.g. templates.novelty_false_reject:0.02; overrides the "
+        "file and IMITATE_LIBRARY_* variables",
+    )
+    parser.add_argument(
+        "--pen-up",
+        type=float,
+        default=0.0,
+        metavar="SHARE",
+        help="make every sample two-stroke: the pen lifted over SHARE of its path (seeded "
+        "place), the strokes joined as the node joins them (default 0: as recorded)",
+    )
+    for part in ("train", "test"):
+        parser.add_argument(
+            f"--{part}-filter",
+            action="append",
+            default=[],
+            metavar="KEY=V[,V...]",
+            help=f"cross: the samples {'learnt' if part == 'train' else 'tested'}, by label, "
+            "writer or a field of the data (e.g. speed=fast); repeatable, all must hold",
+        )
+
+
+def _library_config(args: argparse.Namespace) -> LibraryConfig:
+    from services.library.config import LibraryConfig  # fast --help
+    from shared.cli import service_config
+
+    return service_config(LibraryConfig, args, service="library")
+
+
+def _filters(args: argparse.Namespace) -> dict[str, Any]:
+    from services.library.samples import parse_filter  # fast --help
+
+    return {
+        "train_filter": parse_filter(args.train_filter),
+        "test_filter": parse_filter(args.test_filter),
+    }
+
+
 def _split(text: str | None) -> list[str] | None:
     return None if text is None else [part.strip() for part in text.split(",") if part.strip()]
 
 
 def _load(args: argparse.Namespace) -> list[Sample]:
     from services.library.evaluate import load_jsonl  # fast --help
+    from services.library.samples import with_pen_up
     from services.library.splits import part_of
 
     path = Path(args.data)
@@ -86,7 +143,8 @@ def _load(args: argparse.Namespace) -> list[Sample]:
     samples = load_jsonl(data_path(args.data) if named else path)
     samples = part_of(samples, args.data if named else None, args.split)
     writers = _split(getattr(args, "writers", None))
-    return samples if writers is None else [s for s in samples if s.writer in writers]
+    samples = samples if writers is None else [s for s in samples if s.writer in writers]
+    return with_pen_up(samples, args.pen_up) if args.pen_up else samples
 
 
 def _eval(args: argparse.Namespace) -> int:
@@ -100,8 +158,10 @@ def _eval(args: argparse.Namespace) -> int:
             args.per_class,
             args.seed,
             _split(args.left_out),
+            cfg=_library_config(args),
+            **_filters(args),
         )
-    except (OSError, ValueError, KeyError) as exc:
+    except (OSError, ValueError, KeyError, ConfigError) as exc:
         print(f"imitate library eval: {exc}", file=sys.stderr)
         return 1
     if args.json:
@@ -126,9 +186,11 @@ def _report(args: argparse.Namespace) -> int:
             classes=_split(args.classes),
             per_class=args.per_class,
             left_out=_split(args.left_out),
+            cfg=_library_config(args),
             baseline=baseline.nearest_neighbour_on if use_baseline else None,
+            **_filters(args),
         )
-    except (OSError, ValueError, KeyError) as exc:
+    except (OSError, ValueError, KeyError, ConfigError) as exc:
         print(f"imitate library report: {exc}", file=sys.stderr)
         return 1
     result = {"data": args.data, "split": args.split, "part_samples": len(samples)} | result

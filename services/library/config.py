@@ -14,6 +14,7 @@ from shared.config import require
 FEATURE_MODES = ("resampled", "paper")
 LOCAL_DISTANCES = ("sum", "product")
 PROJECTIONS = ("auto", "xy", "yz", "xz")
+CALIBRATIONS = ("label", "pooled", "fixed")
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,13 @@ class SegmentationConfig:
     stop_speed_m_per_s: float = 0.02
     # A rest at least this long ends the movement.
     pause_secs: float = 0.4
+    # No sample for longer than this is a gap of the target stream (the pen lifted, the hand
+    # out of view), not a rest: the speed across it is no hand speed (30 Hz frames: 8 missed).
+    gap_secs: float = 0.25
+    # Strokes separated by a gap up to this long are one movement, joined (the path runs on
+    # from where one stroke ended to where the next began, as multi-stroke letters are drawn);
+    # a longer gap ends the movement at its last sample before the gap.
+    max_gap_secs: float = 1.5
     # Movements shorter than this are dropped as twitches.
     min_duration_secs: float = 0.2
     # Movements with fewer points than this are dropped.
@@ -40,6 +48,8 @@ class SegmentationConfig:
             "stop_speed_m_per_s must be in [0, start_speed_m_per_s]",
         )
         require(self.pause_secs > 0, "pause_secs must be > 0")
+        require(self.gap_secs > 0, "gap_secs must be > 0")
+        require(self.max_gap_secs >= self.gap_secs, "max_gap_secs must be >= gap_secs")
         require(self.min_duration_secs >= 0, "min_duration_secs must be >= 0")
         require(self.min_points >= 2, "min_points must be >= 2")
         require(self.memory_size >= 1, "memory_size must be >= 1")
@@ -130,11 +140,26 @@ class TemplateConfig:
     # * diagonal), d its DTW distance, d_other the nearest other label's, diagonal the share of
     # diagonal steps in its alignment path: a far match that is nearly as far from another
     # label, or that needs much warping, is novel. A label is accepted when its score is at
-    # most this. 0.71 is the 99th percentile of known gestures' scores in the $1
-    # leave-one-writer-out open set (seed 0), but detection moves by several points with the
-    # learning order (86 % at 0.71 for one of six orders measured), so the default is 0.65:
+    # most this while the library holds too few calibration scores, or always with
+    # novelty_calibration "fixed" (else the calibrated threshold replaces it). 0.71 is the
+    # 99th percentile of known gestures' scores in the $1 leave-one-writer-out open set
+    # (seed 0), but detection moves by several points with the learning order (86 % at 0.71
+    # for one of six orders measured), so the default is 0.65:
     # 89.4-94.8 % over those six orders (README "How the defaults were chosen").
     max_novelty_score: float = 0.65
+    # Where the novelty thresholds come from (services/library/calibration.py): "pooled" (the
+    # default) is the split-conformal quantile of every learnt movement's calibration score,
+    # "label" the quantile of each label's own scores (the pooled one while a label has too few),
+    # "fixed" max_novelty_score everywhere. Either conformal mode falls back to
+    # max_novelty_score while the library holds too few scores. On the $1 tune writers (open set,
+    # one writer out) "pooled" detected 71.7 % of left-out gestures at 0.67 % false rejects,
+    # "label" 61.8 % at 0.78 % (README "Novelty calibrated from the library's contents").
+    novelty_calibration: str = "pooled"
+    # Target share of known movements called novel: the conformal level alpha of the thresholds.
+    novelty_false_reject: float = 0.01
+    # A learnt movement's calibration score is kept once its label has this many samples
+    # already (the first few are scored against templates of one or two samples).
+    calibration_after_samples: int = 5
     # The rival distance is capped (a library of one label has no rival at all). 0.3, about the
     # distance of a rectangle to a circle, keeps a lone far match novel in a small library: with
     # circle, x, v and star learnt, 97 / 93 % of rectangles come back novel (two seeds; cap 0.5:
@@ -156,6 +181,12 @@ class TemplateConfig:
             require(0 <= getattr(self, name) < 1, f"{name} must be in [0, 1)")
         require(self.max_distance > 0, "max_distance must be > 0")
         require(self.max_novelty_score > 0, "max_novelty_score must be > 0")
+        require(
+            self.novelty_calibration in CALIBRATIONS,
+            f"novelty_calibration must be one of {CALIBRATIONS}",
+        )
+        require(0 < self.novelty_false_reject < 1, "novelty_false_reject must be in (0, 1)")
+        require(self.calibration_after_samples >= 1, "calibration_after_samples must be >= 1")
         require(self.rival_cap_distance > 0, "rival_cap_distance must be > 0")
         require(self.merge_distance > 0, "merge_distance must be > 0")
         require(self.max_templates_per_label >= 1, "max_templates_per_label must be >= 1")

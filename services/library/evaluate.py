@@ -9,6 +9,10 @@ Protocols (``imitate library eval``):
 - ``openset``: the ``split`` folds, but some labels are never learnt; their test samples should
   come back novel. Reports the detection rate, the false-reject rate on known labels and the
   AUROC of the novelty score (the nearest candidate's ``novelty``).
+- ``cross``: one population learnt, another tested (``train_filter`` / ``test_filter``, e.g.
+  writers s02-s06 -> s07-s11, or the $1 slow and medium gestures -> fast), with labels left out
+  as in ``openset`` (none when ``left_out`` is empty): closed-set accuracy, false rejects, novel
+  detection and AUROC of a population the library never saw.
 
 Samples flagged ``pilot`` (the $1 logs' s01) are left out, as the data's protocol does.
 """
@@ -25,7 +29,7 @@ from numpy.typing import NDArray
 
 from services.library.config import LibraryConfig
 from services.library.library import ClassifyResult, Library
-from services.library.samples import Sample, folds, load_jsonl, select
+from services.library.samples import Filter, Sample, cross_folds, folds, load_jsonl, select
 
 # Sample, load_jsonl, select and folds were defined here first; callers still import them here.
 __all__ = [
@@ -41,7 +45,7 @@ __all__ = [
     "select",
 ]
 
-PROTOCOLS = ("split", "online", "openset")
+PROTOCOLS = ("split", "online", "openset", "cross")
 # Left out by default in the open-set protocol when all of them are present (the $1 gestures
 # that the data README's numbers leave out).
 DEFAULT_LEFT_OUT = ("caret", "left_sq_bracket", "question_mark", "rectangle")
@@ -176,6 +180,8 @@ def evaluate(  # noqa: PLR0917 - the order of `imitate library eval`'s options
     left_out: Sequence[str] | None = None,
     *,
     cfg: LibraryConfig | None = None,
+    train_filter: Filter | None = None,
+    test_filter: Filter | None = None,
 ) -> dict[str, Any]:
     """Measure classification on a data set with a fresh library per fold.
 
@@ -188,6 +194,8 @@ def evaluate(  # noqa: PLR0917 - the order of `imitate library eval`'s options
         left_out: labels never learnt in ``openset``; default DEFAULT_LEFT_OUT when all are
             present, else a seeded quarter of the labels.
         cfg: library configuration; the defaults (without a database file) when None.
+        train_filter: ``cross``: the samples learnt (services.library.samples.matches).
+        test_filter: ``cross``: the samples tested.
 
     Returns:
         JSON-serialisable metrics: accuracy (novel answers count as wrong), closed_set_accuracy
@@ -195,7 +203,11 @@ def evaluate(  # noqa: PLR0917 - the order of `imitate library eval`'s options
         columns) and, for openset, novel_detection_rate and auroc.
     """
     chosen = select(samples, classes=classes, per_class=per_class, seed=seed)
-    return evaluate_on(chosen, protocol, seed=seed, left_out=left_out, cfg=cfg)
+    fold = None
+    if protocol == "cross":
+        chosen, ids = cross_folds(chosen, train_filter or {}, test_filter or {})
+        fold = ("cross-population", ids)
+    return evaluate_on(chosen, protocol, seed=seed, fold=fold, left_out=left_out, cfg=cfg)
 
 
 def evaluate_on(
@@ -230,15 +242,17 @@ def evaluate_on(
     head: dict[str, Any] = {"protocol": protocol, "samples": len(chosen), "classes": len(labels)}
     if protocol == "online":
         return head | _online(chosen, lib_cfg, seed=seed)
+    if protocol == "cross" and fold is None:
+        raise ValueError("cross needs its folds (services.library.samples.cross_folds)")
     gone = set(left_out) if left_out is not None else _default_left_out(labels, seed)
-    gone = gone if protocol == "openset" else set()
+    gone = gone if protocol in {"openset", "cross"} else set()
     how, ids = fold if fold is not None else folds(chosen, seed=seed)
     if len(ids) != len(chosen):
         raise ValueError(f"{len(ids)} fold ids for {len(chosen)} samples")
     tally, sizes = _run_folds(chosen, ids, lib_cfg, seed=seed, left_out=gone)
     out = head | {"folds": how, "fold_count": len(sizes), "templates": float(np.mean(sizes))}
     out |= tally.report()
-    return out | (_openset_metrics(tally, gone) if protocol == "openset" else {})
+    return out | (_openset_metrics(tally, gone) if gone else {})
 
 
 def _openset_metrics(tally: _Tally, gone: set[str]) -> dict[str, Any]:

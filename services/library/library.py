@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from services.library import bank
 from services.library.bank import Match, TemplateBank
+from services.library.calibration import Calibration, novelty_score, rival_distances
 from services.library.config import LibraryConfig
 from services.library.features import MovementFeatures, extract
 from services.library.results import (
@@ -38,11 +39,12 @@ from services.library.results import (
     TemplateInfo,
     TemplatesResult,
 )
-from services.library.store import TemplateStore, templates_from_json, templates_to_json
+from services.library.store import TemplateStore, import_document, templates_to_json
 from services.library.templates import ClusterScores, Template
 
 __all__ = [
     "Candidate",
+    "novelty_score",
     "ClassifyResult",
     "LearnResult",
     "Library",
@@ -69,6 +71,14 @@ class Library:
         self._store = None if path is None else TemplateStore(path, settings=self._settings)
         self._templates: list[Template] = [] if self._store is None else self._store.load()
         self._bank = TemplateBank(self._templates, match=self.cfg.match, cfg=self.cfg.templates)
+        tcfg = self.cfg.templates
+        self._calibration = Calibration(
+            false_reject=tcfg.novelty_false_reject,
+            mode=tcfg.novelty_calibration,
+            fallback=tcfg.max_novelty_score,
+        )
+        if self._store is not None:
+            self._calibration.extend(self._store.load_calibration())
         self._rebuild()
         bank.warm_up()
 
@@ -111,12 +121,16 @@ class Library:
         """
         feats = extract(np.asarray(points, dtype=np.float64), self.cfg.features)
         with self._lock:
+            match = self._match(feats)
             if label is None:
-                label = self._classify(self._match(feats)).label or self._new_label()
+                label = self._classify(match).label or self._new_label()
             created = label not in self._labels
+            score = self._calibration_score(match, label)
             tpl, made = self._absorb(feats, label)
+            if score is not None:
+                self._calibration.add(label, score)
             if self._store is not None:
-                self._store.save(tpl)
+                self._store.learnt(tpl, label, score)
             mine = [t for t in self._templates if t.label == label]
             return LearnResult(label, created, sum(t.samples for t in mine), made, len(mine))
 
@@ -145,7 +159,9 @@ class Library:
     def export_json(self) -> str:
         """All templates with their full cluster statistics, as JSON text."""
         with self._lock:
-            return templates_to_json(self._templates, settings=self._settings)
+            return templates_to_json(
+                self._templates, settings=self._settings, calibration=self._calibration.scores()
+            )
 
     def import_json(self, text: str, *, replace: bool = False) -> int:
         """Add (or, with ``replace``, substitute) templates from :meth:`export_json` text.
@@ -153,15 +169,18 @@ class Library:
         Returns:
             Number of templates imported.
         """
-        incoming = templates_from_json(text, settings=self._settings)
+        incoming, scores = import_document(text, settings=self._settings)
         with self._lock:
             if replace:
                 self._templates = []
+                self._calibration.clear()
                 if self._store is not None:
                     self._store.clear()
             if self._store is not None:
                 self._store.save_many(incoming)
+                self._store.save_calibration(scores)
             self._templates.extend(incoming)
+            self._calibration.extend(scores)
             self._rebuild()
             return len(incoming)
 
@@ -185,7 +204,7 @@ class Library:
         dist = match.distances
         order = np.argsort(dist, kind="stable").tolist()
         labels = self._label_list
-        rival = _rival_distances(dist, labels, order, cap=tcfg.rival_cap_distance)
+        rival = rival_distances(dist, labels, order, cap=tcfg.rival_cap_distance)
         nearest = labels[order[0]] if order else None
         chosen = _nearest_per_label(labels, order, count=self.cfg.match.candidates)
         candidates = []
@@ -197,7 +216,7 @@ class Library:
             ok = (
                 scores.accepted(tcfg)
                 and d <= tcfg.max_distance
-                and novelty <= tcfg.max_novelty_score
+                and novelty <= self._calibration.threshold(tpl.label)
             )
             candidates.append(
                 Candidate(
@@ -213,6 +232,36 @@ class Library:
             )
         label = next((c.label for c in candidates if c.accepted), None)
         return ClassifyResult(label, label is None, candidates)
+
+    def novelty_threshold(self, label: str) -> tuple[float, str]:
+        """The novelty score up to which ``label`` is accepted, and its source.
+
+        The source is ``"label"`` (its own calibration scores), ``"pooled"`` (all labels')
+        or ``"fixed"`` (``max_novelty_score``); services/library/calibration.py.
+        """
+        with self._lock:
+            return self._calibration.explain(label)
+
+    def _calibration_score(self, match: Match, label: str) -> float | None:
+        """The calibration score of a movement about to be learnt under ``label``, if any.
+
+        The novelty score ``label`` gives it with its nearest template of ``label`` left out
+        (services/library/calibration.py). None while ``label`` has fewer than
+        ``calibration_after_samples`` samples or one template only.
+        """
+        own = np.flatnonzero(self._bank.labels == label)
+        learnt = sum(self._templates[k].samples for k in own)
+        if len(own) < 2 or learnt < self.cfg.templates.calibration_after_samples:
+            return None
+        dist = match.distances.copy()
+        ranked = own[np.argsort(dist[own], kind="stable")]
+        dist[ranked[0]] = np.inf  # as if the movement's own variant had never been learnt
+        k = int(ranked[1])
+        order = np.argsort(dist, kind="stable").tolist()
+        labels = self._label_list
+        rival = rival_distances(dist, labels, order, cap=self.cfg.templates.rival_cap_distance)
+        diagonal = float(match.scores(np.array([k], dtype=np.intp))[0, 3])
+        return novelty_score(float(dist[k]), rival[label != labels[order[0]]], diagonal)
 
     def _absorb(self, feats: MovementFeatures, label: str) -> tuple[Template, bool]:
         """Update the nearest template of ``label`` or start one; returns it and whether new."""
@@ -260,40 +309,3 @@ def _nearest_per_label(
             if len(chosen) == count:
                 break
     return np.asarray(chosen, dtype=np.intp)
-
-
-def _rival_distances(
-    dist: FloatArray, label_of: Sequence[str], order: Sequence[int], *, cap: float
-) -> tuple[float, float]:
-    """Nearest other label's distance, capped: (for the nearest label, for any other label).
-
-    Args:
-        dist: (K,) distances to the templates.
-        label_of: (K,) their labels.
-        order: (K,) template indices nearest first.
-        cap: upper bound of the returned distances.
-    """
-    if len(order) == 0:
-        return cap, cap
-    first = label_of[order[0]]
-    # The nearest template of another label: for the nearest label it is the rival; for every
-    # other label the rival is the nearest label itself.
-    other = next((dist[k] for k in order if label_of[k] != first), np.inf)
-    return min(float(other), cap), min(float(dist[order[0]]), cap)
-
-
-def novelty_score(distance: float, rival: float, diagonal: float) -> float:
-    """How novel a movement is for one label: d^2 / (rival * diagonal share).
-
-    The distance is scaled by how much nearer this label is than its rival (a far match that is
-    nearly as far from another label is novel) and by the share of diagonal steps in the
-    alignment path (a match that needs much warping is suspect).
-
-    Args:
-        distance: normalised DTW distance to the label's nearest template.
-        rival: the nearest other label's distance, capped (see :func:`_rival_distances`).
-        diagonal: share of the alignment path's steps that advance both sequences, in [0, 1]
-            (0 only for a path without a diagonal step, e.g. a one-point movement: the score
-            is then huge and the label refused).
-    """
-    return distance * distance / (max(rival, 1e-12) * max(diagonal, 1e-12))

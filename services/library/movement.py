@@ -7,6 +7,12 @@ cuts explicitly with :meth:`Segmenter.begin` / :meth:`Segmenter.end`. Each movem
 points, timestamps and, when given, orientations; the :class:`MovementMemory` keeps the recent
 ones, which is what makes deferred imitation possible (performing a movement after the
 demonstrator has stopped, or left).
+
+Multi-stroke movements: no sample for longer than ``gap_secs`` is a gap in the stream (the pen
+lifted, the target lost), not a rest. Within a movement, strokes separated by a gap of at most
+``max_gap_secs`` are joined into one movement (its points run on from the end of one stroke to
+the start of the next; the features see the pen-up travel as part of the path); a longer gap
+ends the movement at the last sample before it. A gap while idle starts nothing by itself.
 """
 
 from __future__ import annotations
@@ -105,7 +111,10 @@ class Segmenter:
             return None
         if last is None:
             return None
-        speed = float(np.linalg.norm(p - last[1])) / (t_secs - last[0])
+        gap = t_secs - last[0]
+        if gap > self.cfg.gap_secs:
+            return self._after_gap(t_secs, p, rpy=r, gap=gap)
+        speed = float(np.linalg.norm(p - last[1])) / gap
         if self._rec is None:
             if speed > self.cfg.start_speed_m_per_s:
                 self._rec = _Recording()
@@ -113,6 +122,20 @@ class Segmenter:
                 self._rec.add(t_secs, p, r)
             return None
         return self._moving(t_secs, p, rpy=r, speed=speed)
+
+    def _after_gap(
+        self, t_secs: float, p: FloatArray, *, rpy: FloatArray | None, gap: float
+    ) -> Movement | None:
+        """A sample after a gap: the next stroke of the movement, or the end of it."""
+        rec = self._rec
+        if rec is None:
+            return None
+        if gap <= self.cfg.max_gap_secs:
+            rec.add(t_secs, p, rpy)
+            rec.rest_from = None  # the time without samples was no rest
+            return None
+        self._rec = None
+        return self._finish(rec, len(rec.t))
 
     def _moving(
         self, t_secs: float, p: FloatArray, *, rpy: FloatArray | None, speed: float

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from services.library.config import LibraryConfig
 from services.library.evaluate import PROTOCOLS, evaluate_on
-from services.library.samples import Sample, folds, select
+from services.library.samples import Filter, Sample, cross_folds, folds, select
 
 #: Metrics summarised over seeds when a protocol reports them.
 SUMMARISED = (
@@ -54,6 +54,8 @@ def report(
     left_out: Sequence[str] | None = None,
     cfg: LibraryConfig | None = None,
     baseline: Baseline | None = None,
+    train_filter: Filter | None = None,
+    test_filter: Filter | None = None,
 ) -> dict[str, Any]:
     """Run protocols over seeds; summarise each metric over the seeds.
 
@@ -65,7 +67,10 @@ def report(
         per_class: as evaluate (seeded choice, so it differs between seeds).
         left_out: as evaluate (``openset``).
         cfg: library configuration; the defaults when None.
-        baseline: run on each ``split`` run's samples and folds; None for none.
+        baseline: run on each ``split`` and ``cross`` run's samples and folds (in ``cross``
+            without the labels left out); None for none.
+        train_filter: ``cross``: the population learnt.
+        test_filter: ``cross``: the population tested.
 
     Returns:
         ``{"seeds", "protocols": {name: {"runs": [per seed], METRIC: spread, ...,
@@ -85,14 +90,22 @@ def report(
         runs, base_runs, fold_sets = [], [], set()
         for seed in seeds:
             chosen = select(samples, classes=classes, per_class=per_class, seed=seed)
-            fold = None if protocol == "online" else folds(chosen, seed=seed)
+            fold: tuple[str, NDArray[np.intp]] | None = None
+            if protocol == "cross":
+                chosen, ids = cross_folds(chosen, train_filter or {}, test_filter or {})
+                fold = ("cross-population", ids)
+            elif protocol != "online":
+                fold = folds(chosen, seed=seed)
             run = evaluate_on(chosen, protocol, seed=seed, fold=fold, left_out=left_out, cfg=cfg)
             run.pop("per_class", None)
             runs.append({"seed": seed} | run)
-            if protocol == "split" and baseline is not None and fold is not None:
-                key = (tuple(map(id, chosen)), fold[1].tobytes())
+            if protocol in {"split", "cross"} and baseline is not None and fold is not None:
+                gone = set(run.get("left_out", []))
+                keep = [i for i, s in enumerate(chosen) if s.label not in gone]
+                known, known_fold = [chosen[i] for i in keep], fold[1][keep]
+                key = (tuple(map(id, known)), known_fold.tobytes())
                 if key not in done:
-                    done[key] = baseline(chosen, fold[1])
+                    done[key] = baseline(known, known_fold)
                 fold_sets.add(key)
                 base_runs.append({"seed": seed} | done[key])
         entry: dict[str, Any] = {"runs": runs}

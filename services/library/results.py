@@ -20,7 +20,7 @@ class Candidate:
         distance: normalised DTW distance (mean local distance along the path).
         accepted: the template passes eq. 26, the distance and the novelty thresholds.
         template_id: the template's storage id.
-        novelty: the novelty score (services.library.library.novelty_score); accepted needs
+        novelty: the novelty score (services.library.calibration.novelty_score); accepted needs
             it at most ``max_novelty_score``.
     """
 

@@ -6,8 +6,8 @@ The format is docs/architecture.md §5.2's; the data sets are shared/data's (sha
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from shared.datasets import open_text
 
 _K_FOLDS = 5
+_CORE_FIELDS = {"label", "points", "t", "writer", "split", "pilot"}
 
 
 @dataclass(frozen=True)
@@ -28,6 +29,7 @@ class Sample:
         writer: who drew it, or None.
         split: "train", "test" or None.
         pilot: a pilot recording, left out of the protocols.
+        tags: the line's other text fields (the $1 logs' ``speed``), for filters.
     """
 
     label: str
@@ -35,6 +37,14 @@ class Sample:
     writer: str | None = None
     split: str | None = None
     pilot: bool = False
+    tags: Mapping[str, str] = field(default_factory=dict)
+
+    def field_value(self, key: str) -> str | None:
+        """``label``, ``writer``, ``split`` or a tag's value, for :func:`matches`."""
+        if key in {"label", "writer", "split"}:
+            value = getattr(self, key)
+            return None if value is None else str(value)
+        return self.tags.get(key)
 
 
 def load_jsonl(path: str | Path) -> list[Sample]:
@@ -60,6 +70,11 @@ def load_jsonl(path: str | Path) -> list[Sample]:
                         row.get("writer"),
                         row.get("split"),
                         bool(row.get("pilot", False)),
+                        {
+                            k: v
+                            for k, v in row.items()
+                            if k not in _CORE_FIELDS and isinstance(v, str)
+                        },
                     )
                 )
             except (KeyError, TypeError, ValueError) as exc:
@@ -103,3 +118,83 @@ def folds(samples: Sequence[Sample], *, seed: int = 0) -> tuple[str, NDArray[np.
         idx = rng.permutation(np.flatnonzero(labels == label))
         fold[idx] = np.arange(len(idx)) % _K_FOLDS
     return f"stratified {_K_FOLDS}-fold", fold
+
+
+#: A filter: field name -> the values kept (``{"speed": ["slow", "medium"]}``); all must hold.
+Filter = Mapping[str, Sequence[str]]
+
+
+def parse_filter(items: Sequence[str]) -> dict[str, list[str]]:
+    """``["speed=slow,medium", "writer=s02"]`` -> ``{"speed": ["slow", "medium"], ...}``.
+
+    Raises:
+        ValueError: an item not of the form KEY=VALUE[,VALUE...].
+    """
+    out: dict[str, list[str]] = {}
+    for item in items:
+        key, sep, values = item.partition("=")
+        kept = [v.strip() for v in values.split(",") if v.strip()]
+        if not sep or not key.strip() or not kept:
+            raise ValueError(f"a filter is KEY=VALUE[,VALUE...], got {item!r}")
+        out.setdefault(key.strip(), []).extend(kept)
+    return out
+
+
+def matches(sample: Sample, wanted: Filter) -> bool:
+    """Whether every field named in ``wanted`` has one of its values."""
+    return all(sample.field_value(key) in values for key, values in wanted.items())
+
+
+def cross_folds(
+    samples: Sequence[Sample], train: Filter, test: Filter
+) -> tuple[list[Sample], NDArray[np.intp]]:
+    """The samples of a cross-population split and their folds (-1 = train, 1 = test).
+
+    Samples matching neither filter are dropped.
+
+    Raises:
+        ValueError: a filter is missing, a sample matches both (the parts must not overlap),
+            or a part is empty.
+    """
+    if not train or not test:
+        raise ValueError("a cross-population split needs a train and a test filter")
+    kept, fold = [], []
+    for s in samples:
+        a, b = matches(s, train), matches(s, test)
+        if a and b:
+            raise ValueError(f"a {s.label!r} sample of writer {s.writer} is in both parts")
+        if a or b:
+            kept.append(s)
+            fold.append(-1 if a else 1)
+    if -1 not in fold or 1 not in fold:
+        raise ValueError("the train or the test filter keeps no sample")
+    return kept, np.array(fold, dtype=np.intp)
+
+
+def with_pen_up(samples: Sequence[Sample], share: float, *, seed: int = 0) -> list[Sample]:
+    """The samples made two-stroke: the pen lifted over ``share`` of each one's path length.
+
+    The points drawn in the air are dropped and the two strokes joined, as the library's node
+    joins strokes separated by a short gap (services/library/movement.py). Where the pen lifts
+    is seeded, uniform so that both strokes keep at least a fifth of the path.
+
+    Args:
+        samples: the samples.
+        share: part of the path length lifted, in [0, 0.6).
+        seed: seed of where each pen-up starts.
+
+    Returns:
+        New samples, the same labels, writers, splits and tags.
+    """
+    if not 0 <= share < 0.6:
+        raise ValueError(f"the pen-up share must be in [0, 0.6), got {share}")
+    rng = np.random.default_rng(seed)
+    out = []
+    for s in samples:
+        steps = np.linalg.norm(np.diff(s.points, axis=0), axis=1)
+        arc = np.concatenate([[0.0], np.cumsum(steps)])
+        start = rng.uniform(0.2, 0.8 - share) * arc[-1]
+        lifted = (arc > start) & (arc < start + share * arc[-1])
+        kept = s.points[~lifted] if np.count_nonzero(~lifted) >= 2 else s.points
+        out.append(Sample(s.label, kept, s.writer, s.split, s.pilot, s.tags))
+    return out

@@ -5,6 +5,9 @@ angle sums cos, sin, position M2, angle M2), so loading thousands of templates i
 one ``np.frombuffer`` per row. ``synchronous=FULL`` makes every committed learn durable when the
 call returns, even across a power cut (WAL's default NORMAL may lose the last commits).
 
+Each learnt movement's calibration score (services/library/calibration.py) is a row of
+``calibration``, written in the same transaction as the template it updated.
+
 The feature settings the templates were built with are kept in a ``meta`` table; opening a store
 with other settings is refused, since its templates would not be comparable.
 """
@@ -32,6 +35,11 @@ CREATE TABLE IF NOT EXISTS templates (
     data BLOB NOT NULL
 );
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS calibration (
+    id INTEGER PRIMARY KEY,
+    label TEXT NOT NULL,
+    score REAL NOT NULL
+);
 """
 _COLUMNS = 6
 JSON_FORMAT = "imitate-library-templates/1"
@@ -94,8 +102,36 @@ class TemplateStore:
         ).fetchall()
         return [_unpack(row) for row in rows]
 
+    def learnt(self, tpl: Template, label: str, score: float | None) -> None:
+        """One learn: the template and, when given, its calibration score, in one transaction."""
+        self._db.execute("BEGIN")
+        try:
+            self.save(tpl)
+            if score is not None:
+                self._db.execute(
+                    "INSERT INTO calibration (label, score) VALUES (?, ?)", (label, score)
+                )
+        except BaseException:
+            self._db.execute("ROLLBACK")
+            raise
+        self._db.execute("COMMIT")
+
+    def load_calibration(self) -> dict[str, list[float]]:
+        """Every label's calibration scores, in the order they were learnt."""
+        out: dict[str, list[float]] = {}
+        for label, score in self._db.execute("SELECT label, score FROM calibration ORDER BY id"):
+            out.setdefault(label, []).append(float(score))
+        return out
+
+    def save_calibration(self, scores: dict[str, list[float]]) -> None:
+        """Add calibration scores (an import's) in one transaction."""
+        rows = [(label, v) for label, values in scores.items() for v in values]
+        self._db.execute("BEGIN")
+        self._db.executemany("INSERT INTO calibration (label, score) VALUES (?, ?)", rows)
+        self._db.execute("COMMIT")
+
     def save(self, tpl: Template) -> None:
-        """Insert or update one template in its own committed transaction; sets its id."""
+        """Insert or update one template (its own transaction unless in one); sets its id."""
         args = (tpl.label, tpl.samples, tpl.size, _pack(tpl))
         if tpl.template_id is None:
             cur = self._db.execute(
@@ -120,16 +156,22 @@ class TemplateStore:
         self._db.execute("COMMIT")
 
     def clear(self) -> None:
-        """Delete every template."""
+        """Delete every template and calibration score."""
         self._db.execute("DELETE FROM templates")
+        self._db.execute("DELETE FROM calibration")
 
     def close(self) -> None:
         """Close the file."""
         self._db.close()
 
 
-def templates_to_json(templates: Iterable[Template], *, settings: dict[str, Any]) -> str:
-    """Serialise templates (full cluster statistics) and the settings they were made with."""
+def templates_to_json(
+    templates: Iterable[Template],
+    *,
+    settings: dict[str, Any],
+    calibration: dict[str, list[float]] | None = None,
+) -> str:
+    """Serialise templates (full cluster statistics), calibration scores and the settings."""
     items = [
         {
             "label": t.label,
@@ -141,11 +183,21 @@ def templates_to_json(templates: Iterable[Template], *, settings: dict[str, Any]
         }
         for t in templates
     ]
-    return json.dumps({"format": JSON_FORMAT, "settings": settings, "templates": items})
+    doc = {"format": JSON_FORMAT, "settings": settings, "templates": items}
+    return json.dumps(doc | {"calibration": calibration or {}})
 
 
 def templates_from_json(text: str, *, settings: dict[str, Any]) -> list[Template]:
-    """Parse :func:`templates_to_json` output.
+    """Parse :func:`templates_to_json` output (its templates; see :func:`import_document`)."""
+    return import_document(text, settings=settings)[0]
+
+
+def import_document(
+    text: str, *, settings: dict[str, Any]
+) -> tuple[list[Template], dict[str, list[float]]]:
+    """Parse :func:`templates_to_json` output: templates and calibration scores.
+
+    A document without calibration scores (written before they existed) gives none.
 
     The text comes from a client (``library/import``), so it is decoded as strictly as a request:
     every number finite and bounded, every label a contract label, no NaN, nothing so deeply
@@ -173,7 +225,7 @@ def templates_from_json(text: str, *, settings: dict[str, Any]) -> list[Template
         if not len(mean) == len(sums) == len(m2p) == len(m2a) >= 1:
             raise ValueError(f"template {item.label!r} has inconsistent clusters")
         out.append(Template(item.label, item.samples, mean, sums, m2p, m2a))
-    return out
+    return out, {label: list(values) for label, values in doc.calibration.items()}
 
 
 _Pair = Annotated[list[Finite], msgspec.Meta(min_length=2, max_length=2)]
@@ -193,3 +245,4 @@ class _Export(msgspec.Struct):
     format: str = ""
     settings: dict[str, Any] = msgspec.field(default_factory=dict)
     templates: list[_ExportedTemplate] = msgspec.field(default_factory=list)
+    calibration: dict[Label, list[Finite]] = msgspec.field(default_factory=dict)

@@ -94,3 +94,38 @@ def test_memory_keeps_the_newest_movements_for_deferred_imitation():
 def test_config_refuses_inverted_speed_thresholds():
     with pytest.raises(ValueError, match="stop_speed"):
         SegmentationConfig(start_speed_m_per_s=0.05, stop_speed_m_per_s=0.1)
+
+
+def lifted(t: np.ndarray, pts: np.ndarray, start: float, secs: float, jump: float):
+    """The stream without samples in [start, start + secs) (the pen up); the next stroke
+    begins ``jump`` m along y from where the last one ended."""
+    gone = (t >= start) & (t < start + secs)
+    after = t >= start + secs
+    pts = pts.copy()
+    first, last = np.flatnonzero(after)[0], np.flatnonzero(t < start)[-1]
+    pts[after] += pts[last] - pts[first] + [0.0, jump, 0.0]
+    return t[~gone], pts[~gone]
+
+
+@pytest.mark.parametrize("jump", [0.0, 0.005, 0.15])
+def test_strokes_separated_by_a_short_gap_are_one_movement(jump):
+    t, pts = stream(("rest", 0.5), ("move", 0.6), ("move", 0.6), ("move", 0.6), ("rest", 1.0))
+    t, pts = lifted(t, pts, start=1.1, secs=0.6, jump=jump)  # the middle stroke in the air
+    moves = segment(t, pts, SegmentationConfig(pause_secs=0.4))
+    assert len(moves) == 1  # joined, however slow or fast the jump across the gap
+    assert moves[0].duration_secs == pytest.approx(1.8, abs=0.05)
+    assert np.ptp(np.diff(moves[0].t_secs)) > 0.5  # the gap is in its timestamps
+    assert len(moves[0].points) == pytest.approx(1.2 * RATE_HZ, abs=3)
+
+
+def test_a_gap_longer_than_max_gap_ends_the_movement():
+    t, pts = stream(("rest", 0.5), ("move", 0.6), ("move", 2.0), ("move", 0.6), ("rest", 1.0))
+    t, pts = lifted(t, pts, start=1.1, secs=2.0, jump=0.0)
+    moves = segment(t, pts, SegmentationConfig(pause_secs=0.4, max_gap_secs=1.5))
+    assert [m.duration_secs for m in moves] == pytest.approx([0.6, 0.6], abs=0.05)
+
+
+def test_a_gap_while_idle_starts_nothing():
+    t, pts = stream(("rest", 1.0), ("rest", 1.0), ("rest", 1.0))
+    t, pts = lifted(t, pts, start=1.0, secs=0.5, jump=0.3)  # reappears 0.3 m away
+    assert segment(t, pts) == []
