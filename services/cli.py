@@ -32,7 +32,9 @@ from shared.waits import stop_on_signals
 if TYPE_CHECKING:
     from services.supervisor import UpConfig
 
-BENCHMARKS = ("schema", "robot", "vision", "library", "planner")
+BENCHMARKS = ("schema", "robot", "vision", "library", "planner", "e2e")
+#: Benchmarks of more than one service, beside the services' own (services/<name>/bench.py).
+STACK_BENCHMARKS = {"e2e": "services.e2e_bench"}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -294,6 +296,9 @@ def _run_bench(args: argparse.Namespace) -> int:
     names = [args.name] if args.name else list(BENCHMARKS)
     results: dict[str, object] = {}
     for name in names:
+        if name in STACK_BENCHMARKS:
+            results[name] = importlib.import_module(STACK_BENCHMARKS[name]).run(quick=args.quick)
+            continue
         if not has_module(name, "bench"):
             print(f"imitate bench: {name} has no benchmark yet", file=sys.stderr)
             if args.name:

@@ -46,6 +46,8 @@ HEALTH_ALL = "health/*"
 
 #: Where ``imitate load`` answers its raw echo (a tool's key, no service's contract).
 LOAD_ECHO_PREFIX = "load/echo"
+#: ``imitate bench e2e``'s raw Zenoh hop, its anchor (a tool's key, no service's contract).
+BENCH_PROBE = "bench/probe"
 
 SERVICE_NAMES = ("vision", "schema", "library", "planner", "robot")
 

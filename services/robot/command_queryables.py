@@ -17,6 +17,7 @@ from typing import TypeVar
 from services.robot import interface as actions
 from services.robot.driver.sender import DeviceUnavailableError, NotSentError
 from services.robot.interface import DeviceNotConnectedError, Robot
+from services.robot.latency import ArmLatencyLog
 from shared.codec import BAD_REQUEST, UNREACHABLE, RequestError
 from shared.messages import (
     ArmCommand,
@@ -42,6 +43,8 @@ class RobotHandlers:
         """Start without a robot: commands answer ``unreachable`` until :meth:`attach`."""
         self._robot: Robot | None = None
         self._lock = threading.Lock()
+        #: The traced arm commands accepted (immediate imitation's), for ``health/robot``.
+        self.latency = ArmLatencyLog()
 
     def attach(self, robot: Robot | None) -> None:
         """Use ``robot`` for commands (None detaches it)."""
@@ -54,7 +57,8 @@ class RobotHandlers:
         return self._robot
 
     def arm(self, request: ArmCommand) -> ArmCommanded:
-        """``robot/cmd/arm``."""
+        """``robot/cmd/arm``; a traced command's hops go to :attr:`latency` once accepted."""
+        received_t = time.time()
         robot = self._need()
         asked = tuple(request.joints_rad)
         sent = self._call(lambda: robot.send_action(actions.ArmCommand(asked)))
@@ -64,6 +68,8 @@ class RobotHandlers:
         # Ticks round by at most half a tick (~0.006 rad); more means a tick range clamped it.
         moved = any(abs(a - b) > ROUNDING_RAD for a, b in zip(asked, sent.joints_rad, strict=False))
         clamped = outside or moved
+        if request.trace is not None:
+            self.latency.record(request.trace, received_t, time.time())
         return ArmCommanded(joints_rad=list(sent.joints_rad), clamped=clamped)
 
     def gripper(self, request: GripperCommand) -> GripperCommanded:

@@ -150,6 +150,7 @@ def run(
                 robot_health(common, obs, gripper=cfg.robot.gripper),
                 router_losses=watch.losses,
                 router_outage_secs=watch.last_outage_secs,
+                arm_latency=handlers.latency.summary(),
             )
 
         runtime.extend_health(health)

@@ -7,6 +7,9 @@ A target's age counts from its percept's ``t`` (the frame's capture time, Unix s
 when it arrived: a percept that was already old when it came (a recording played again, a
 network that held it) is never acted on. Machines that share percepts share a clock (NTP).
 The transport (a Zenoh query to ``robot/cmd/arm``) is injected, so the logic runs in tests alone.
+A target that says when it was captured and published goes out with its trace (``ArmTrace``):
+those two stamps, when the solver took it, when its solution was ready and when the link let it
+go, so the robot can tell how long each hop took (``health/robot``'s ``arm_latency``).
 """
 
 from __future__ import annotations
@@ -20,10 +23,12 @@ from services.schema.config import SchemaConfig
 from services.schema.description import ArmDescription
 from services.schema.ik import IkResult, solve_ik
 from services.schema.stream import LatestTargetGate
+from shared.messages import ArmTrace
 
 log = logging.getLogger(__name__)
 
-SendArm = Callable[[tuple[float, ...]], None]
+#: Carries one command (joints, radians) and its trace, if it has one, to the robot.
+SendArm = Callable[[tuple[float, ...], ArmTrace | None], None]
 
 
 def observed_at(t_unix: float) -> float:
@@ -46,7 +51,7 @@ class Follower:
         position_only: bool = True,
         on_solved: Callable[[Sequence[float], IkResult], None] | None = None,
     ) -> None:
-        """Follow with ``description``; ``send(joints_rad)`` carries one command to the robot.
+        """Follow with ``description``; ``send(joints_rad, trace)`` carries one to the robot.
 
         ``position_only`` drops the target's orientation: the 5-DOF arm reaches few of the full
         poses a human wrist makes, and the hand path is what is imitated.
@@ -63,12 +68,20 @@ class Follower:
         self._stop = threading.Event()
         self.failed_sends = 0
 
-    def offer(self, pose: Sequence[float], t_secs: float | None = None) -> IkResult | None:
+    def offer(
+        self,
+        pose: Sequence[float],
+        t_secs: float | None = None,
+        *,
+        origin: tuple[float, float] | None = None,
+    ) -> IkResult | None:
         """Solve ``pose`` ([x, y, z(, r, p, y)], frame=arm base) and offer it to the gate.
 
         ``t_secs`` is when it was observed (monotonic; None: now). A target already older than
-        the gate's ``max_age_secs`` is dropped unsolved (counted as stale): None.
+        the gate's ``max_age_secs`` is dropped unsolved (counted as stale): None. ``origin`` is
+        (captured, published), Unix seconds: the command then goes out traced.
         """
+        received_t = time.time()
         if t_secs is not None and time.monotonic() - t_secs > self.cfg.stream.max_age_secs:
             with self._wake:
                 self.gate.stats.stale += 1
@@ -80,8 +93,10 @@ class Follower:
         if result.reason.startswith("invalid"):
             return result
         self._seed = result.joints_rad
+        stamps = None if origin is None else (*origin, received_t, time.time())
         with self._wake:
-            self.gate.offer(result.joints_rad, time.monotonic() if t_secs is None else t_secs)
+            observed = time.monotonic() if t_secs is None else t_secs
+            self.gate.offer(result.joints_rad, observed, stamps)
             self._wake.notify()
         return result
 
@@ -112,9 +127,23 @@ class Follower:
                 command = self.gate.poll(now)
             if command is not None:
                 try:
-                    self._send(command.joints_rad)
+                    self._send(command.joints_rad, _trace(command.tag))
                 except Exception as exc:  # an absent robot must not stop following
                     self.failed_sends += 1
                     # Say it once, then every 100th time: a robot that is away stays away a while.
                     if self.failed_sends % 100 == 1:
                         log.warning("robot/cmd/arm failed %d time(s): %s", self.failed_sends, exc)
+
+
+def _trace(stamps: object) -> ArmTrace | None:
+    """The trace of a command released now, from the stamps its target was offered with."""
+    if not isinstance(stamps, tuple):
+        return None
+    captured_t, published_t, received_t, solved_t = stamps
+    return ArmTrace(
+        captured_t=captured_t,
+        published_t=published_t,
+        received_t=received_t,
+        solved_t=solved_t,
+        sent_t=time.time(),
+    )

@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import zenoh
 
 from services.schema.config import SchemaConfig
-from services.schema.follow import Follower, observed_at
+from services.schema.follow import Follower, SendArm, observed_at
 from services.schema.handlers import SchemaHandlers
 from services.schema.ik import IkResult
 from services.schema.loader import load_description
@@ -26,6 +27,7 @@ from shared.inbox import subscribe_typed
 from shared.limits import BULK_REQUEST_BYTES
 from shared.messages import (
     ArmCommand,
+    ArmTrace,
     Empty,
     FkRequest,
     IkRequest,
@@ -80,7 +82,9 @@ def run(
         subscriber = subscribe_typed(
             session,
             keys.PERCEPT_TARGET,
-            lambda target: follower.offer(target.pose, t_secs=observed_at(target.t)),
+            lambda target: follower.offer(
+                target.pose, t_secs=observed_at(target.t), origin=_origin(target)
+            ),
             message_type=Target,
             capacity=FOLLOW_QUEUE_TARGETS,
             drops="oldest",
@@ -96,9 +100,21 @@ def run(
     serve("schema", zenoh_cfg, build, stop=stop, duration_secs=duration_secs, ready=ready)
 
 
-def _arm_sender(session: zenoh.Session) -> Callable[[tuple[float, ...]], None]:
-    def send(joints_rad: tuple[float, ...]) -> None:
-        payload = encode(ArmCommand(joints_rad=list(joints_rad)))
+def _origin(target: Target) -> tuple[float, float] | None:
+    """(captured, published) of a target whose stamps make sense; None for one to leave untraced.
+
+    A replayed target (``imitate replay --restamp`` stamps ``t`` anew) or another clock's can
+    carry a publication before its capture: no trace rather than a negative hop.
+    """
+    published_t = target.published_t
+    if published_t is None or not target.t <= published_t <= time.time():
+        return None
+    return target.t, published_t
+
+
+def _arm_sender(session: zenoh.Session) -> SendArm:
+    def send(joints_rad: tuple[float, ...], trace: ArmTrace | None) -> None:
+        payload = encode(ArmCommand(joints_rad=list(joints_rad), trace=trace))
         replies = list(
             session.get(
                 keys.ROBOT_CMD_ARM,

@@ -48,6 +48,8 @@ class Send:
     at_secs: float
     joints_rad: tuple[float, ...]
     target_secs: float
+    #: What the caller offered with the target (the node: its trace), handed back untouched.
+    tag: object = None
 
 
 @dataclass
@@ -61,7 +63,7 @@ class LatestTargetGate:
     n_joints: int
     cfg: StreamConfig = field(default_factory=StreamConfig)
     stats: StreamStats = field(default_factory=StreamStats)
-    _pending: tuple[tuple[float, ...], float] | None = None
+    _pending: tuple[tuple[float, ...], float, object] | None = None
     _last_sent: tuple[float, ...] | None = None
     _link_free_secs: float = float("-inf")
 
@@ -70,14 +72,17 @@ class LatestTargetGate:
         """Link time of one full command."""
         return link_budget_secs(self.n_joints, self.cfg)
 
-    def offer(self, joints_rad: Sequence[float], t_secs: float) -> None:
-        """A new target (observed at ``t_secs``); it replaces any target not yet sent."""
+    def offer(self, joints_rad: Sequence[float], t_secs: float, tag: object = None) -> None:
+        """A new target (observed at ``t_secs``); it replaces any target not yet sent.
+
+        ``tag`` goes with it to the :class:`Send` that releases it.
+        """
         if len(joints_rad) != self.n_joints:
             raise ValueError(f"need {self.n_joints} joints, got {len(joints_rad)}")
         self.stats.offered += 1
         if self._pending is not None:
             self.stats.superseded += 1
-        self._pending = (tuple(float(v) for v in joints_rad), float(t_secs))
+        self._pending = (tuple(float(v) for v in joints_rad), float(t_secs), tag)
 
     def next_poll_secs(self) -> float | None:
         """When a pending target can next be sent, or None if nothing is pending."""
@@ -87,7 +92,7 @@ class LatestTargetGate:
         """The command to send at ``now_secs``, or None (link busy, nothing pending, or dropped)."""
         if self._pending is None or now_secs < self._link_free_secs:
             return None
-        joints, observed = self._pending
+        joints, observed, tag = self._pending
         self._pending = None
         if now_secs - observed > self.cfg.max_age_secs:
             self.stats.stale += 1
@@ -100,7 +105,7 @@ class LatestTargetGate:
         self._last_sent = joints
         self._link_free_secs = now_secs + self.budget_secs
         self.stats.sent += 1
-        return Send(now_secs, joints, observed)
+        return Send(now_secs, joints, observed, tag)
 
 
 def plan_sends(

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from collections.abc import Iterator
 from dataclasses import replace
 from typing import Any
@@ -234,4 +235,7 @@ def publish(messages: dict[str, dict[str, Any] | None], publishers: dict[str, Pu
         if payload is None:
             continue
         message = msgspec.convert(payload, PUBLICATIONS[name][1])
+        if isinstance(message, Target):
+            # The first stamp after the frame's capture (t) that immediate imitation traces.
+            message = msgspec.structs.replace(message, published_t=time.time())
         publishers[name].put(message)

@@ -32,6 +32,7 @@ from shared.messages.common import (
     Request,
     Stamped,
 )
+from shared.messages.latency import ArmLatency, ArmTrace, LatencyStats
 from shared.messages.library import (
     Candidate,
     ClassifyReply,
@@ -89,6 +90,9 @@ from shared.messages.schema import (
 )
 
 __all__ = [
+    "ArmLatency",
+    "ArmTrace",
+    "LatencyStats",
     "ActionLearnReply",
     "ActionLearnRequest",
     "ActionStatus",

@@ -64,6 +64,8 @@ class Target(Stamped):
     clamped: bool = False
     #: False when the orientation is a fallback (elbow unknown or on the wrist).
     orientation_valid: bool = True
+    #: When vision published it, Unix seconds (``t`` is the frame's capture); None: not said.
+    published_t: float | None = None
 
 
 class ObjectPercept(Message):

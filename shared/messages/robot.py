@@ -10,6 +10,7 @@ from typing import Annotated, Literal
 import msgspec
 
 from shared.messages.common import Finite, Health, Message, Request, Stamped
+from shared.messages.latency import ArmLatency, ArmTrace
 
 ArmJoints = Annotated[list[Finite], msgspec.Meta(min_length=5, max_length=5)]
 
@@ -61,6 +62,8 @@ class RobotHealth(Health):
     router_losses: int = 0
     #: How long the last of those losses lasted, seconds (0 before the router came back).
     router_outage_secs: float = 0.0
+    #: Frame-to-command latency of the last traced arm commands; None before the first.
+    arm_latency: ArmLatency | None = None
 
 
 class CameraFrame(Stamped):
@@ -87,6 +90,8 @@ class ArmCommand(Request):
 
     #: Target angles, radians, joints 1-5.
     joints_rad: ArmJoints
+    #: Where the command came from and when (immediate imitation); None: an untraced command.
+    trace: ArmTrace | None = None
 
 
 class ArmCommanded(Message):
