@@ -18,6 +18,7 @@ import zenoh
 
 from services.checks_cli import add_check_commands
 from services.data_cli import add_data_commands
+from services.experiments_cli import add_experiment_commands
 from services.faults_cli import add_fault_commands
 from services.record_cli import add_record_commands
 from services.registry import available_services, has_module, service_main
@@ -74,6 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_bench(sub)
     add_check_commands(sub, set(available_services()))
     add_data_commands(sub)
+    add_experiment_commands(sub)
     add_security_commands(sub)
     add_fault_commands(sub)
     for name in ("robot", "library", "vision", "planner"):

@@ -43,14 +43,23 @@ class Stack:
 
 @contextmanager
 def demo_stack(
-    *, rerun: str, data_dir: Path | None, vision_args: list[str]
+    *,
+    rerun: str,
+    data_dir: Path | None,
+    vision_args: list[str],
+    vision: bool = True,
+    library_args: list[str] | None = None,
 ) -> Generator[Stack, None, None]:
-    """Start the stack (see the module) inside the block; stop it at the end."""
+    """Start the stack (see the module) inside the block; stop it at the end.
+
+    Without ``vision`` the stack has no vision service of its own (a caller runs one);
+    ``library_args`` are the library's extra flags.
+    """
     endpoint = free_endpoint()
     zenoh_cfg = client_config([endpoint], timeout_secs=10)
     truth = SimTruth()
     rerun_log.recording_id()  # one recording id for this process and the ones it starts
-    names = [n for n in available_services() if n != "robot"]
+    names = [n for n in available_services() if n != "robot" and (vision or n != "vision")]
     with tempfile.TemporaryDirectory(prefix="imitate-demo-") as scratch:
         up = UpConfig(
             listen=[endpoint],
@@ -58,7 +67,7 @@ def demo_stack(
             data_dir=data_dir or Path(scratch),
             log_level="WARNING",
             services=names,
-            extra_args={"vision": vision_args},
+            extra_args={"vision": vision_args, "library": library_args or []},
         )
         stop, ready = threading.Event(), threading.Event()
         stack = threading.Thread(
