@@ -121,7 +121,8 @@ def _add_up(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--rerun",
         default="off",
         type=RerunSink.parse,
-        help="off | save:DIR | connect[:URL] | serve (default off)",
+        help="off | save:DIR | connect[:URL] | serve[:GRPC_PORT:WEB_PORT] (default off; serve "
+        "hosts the web viewer on http://127.0.0.1:9090 and prints where)",
     )
     up.add_argument(
         "--data-dir",
@@ -163,10 +164,24 @@ def _run_up(args: argparse.Namespace) -> int:
     stop = threading.Event()
     try:
         with stop_on_signals(stop):
-            return run_up(cfg, stop=stop, on_ready=ready, duration_secs=args.duration_secs)
+            return run_up(
+                cfg,
+                stop=stop,
+                on_ready=ready,
+                duration_secs=args.duration_secs,
+                on_viewer=_viewer_up,
+            )
     except ConfigError as exc:
         print(f"imitate up: {exc}", file=sys.stderr)
         return 2
+
+
+def _viewer_up(page: str, grpc_url: str) -> None:
+    print(
+        f"imitate up: Rerun web viewer on {page} (open it in a browser; a native viewer: "
+        f"rerun --connect {grpc_url})",
+        flush=True,
+    )
 
 
 def _up_config(args: argparse.Namespace) -> UpConfig:

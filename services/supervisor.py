@@ -249,8 +249,12 @@ def run_up(
     stop: threading.Event,
     on_ready: Callable[[list[str]], None] | None = None,
     duration_secs: float | None = None,
+    on_viewer: Callable[[str, str], None] | None = None,
 ) -> int:
-    """Run the router and the services until ``stop`` is set (or ``duration_secs`` passed)."""
+    """Run the router and the services until ``stop`` is set (or ``duration_secs`` passed).
+
+    With ``--rerun serve`` ``on_viewer(page, grpc_url)`` is told where the viewer is, once up.
+    """
     os.environ.setdefault(rerun_log.RECORDING_ID_ENV, rerun_log.recording_id())
     sink = rerun_log.RerunSink.parse(cfg.rerun)
     recording = None
@@ -260,7 +264,10 @@ def run_up(
         recording = rr.RecordingStream(
             rerun_log.APPLICATION_ID, recording_id=rerun_log.recording_id(), make_default=False
         )
-        sink = rerun_log.RerunSink("connect", rerun_log.serve(recording))
+        grpc_url = rerun_log.serve(recording, sink.ports)
+        if on_viewer is not None:
+            on_viewer(rerun_log.web_viewer_url(sink.ports[1]), grpc_url)
+        sink = rerun_log.RerunSink("connect", grpc_url)
     elif sink.kind == "save" and Path(sink.target).suffix == ".rrd":
         sink = rerun_log.RerunSink("save", str(Path(sink.target).with_suffix("")))
     zconf = session_config(cfg)

@@ -75,7 +75,8 @@ class Lines:
         return None
 
 
-def _popen(argv: list[str]) -> subprocess.Popen[str]:
+def popen(argv: list[str]) -> subprocess.Popen[str]:
+    """Start ``argv`` in the repository, unbuffered, its output merged for :class:`Lines`."""
     return subprocess.Popen(
         argv,
         cwd=REPO,
@@ -87,7 +88,8 @@ def _popen(argv: list[str]) -> subprocess.Popen[str]:
     )
 
 
-def _stop(process: subprocess.Popen[str]) -> None:
+def stop_process(process: subprocess.Popen[str]) -> None:
+    """Stop it as a user would (SIGINT), killing it if it does not stop within 10 s."""
     if process.poll() is None:
         process.send_signal(signal.SIGINT)
         try:
@@ -110,7 +112,7 @@ def _laptop_in_netns(endpoint: str) -> Generator[Laptop, None, None]:
     # The shell says it is in its namespace, waits for its cable, then becomes the robot.
     robot_argv = " ".join(_imitate("serve", "robot", "--robot", "sim", "--connect", endpoint))
     boot = f"echo in-namespace; read cabled; ip link set lo up; exec {robot_argv}"
-    laptop = _popen(["unshare", "-n", "--", "sh", "-c", boot])
+    laptop = popen(["unshare", "-n", "--", "sh", "-c", boot])
     lines = Lines(laptop)
     try:
         if lines.wait_for("in-namespace", 10) is None:
@@ -129,7 +131,7 @@ def _laptop_in_netns(endpoint: str) -> Generator[Laptop, None, None]:
 
         yield lines, cut
     finally:
-        _stop(laptop)
+        stop_process(laptop)
 
 
 @contextmanager
@@ -142,15 +144,15 @@ def _laptop_on_loopback(endpoint: str) -> Generator[Laptop, None, None]:
         "print('router up', flush=True); e = threading.Event(); "
         "signal.signal(signal.SIGTERM, lambda *a: e.set()); e.wait(); s.close()"
     )
-    routers = [_popen([sys.executable, "-c", router_code])]
+    routers = [popen([sys.executable, "-c", router_code])]
     if Lines(routers[0]).wait_for("router up", 30) is None:
         raise RuntimeError("the laptop's router did not start")
-    robot = _popen(_imitate("serve", "robot", "--robot", "sim", "--connect", own))
+    robot = popen(_imitate("serve", "robot", "--robot", "sim", "--connect", own))
     lines = Lines(robot)
 
     def cut(plugged: bool) -> None:
         if plugged:
-            routers.append(_popen([sys.executable, "-c", router_code]))
+            routers.append(popen([sys.executable, "-c", router_code]))
         else:
             routers[-1].kill()
             routers[-1].wait(10)
@@ -158,7 +160,7 @@ def _laptop_on_loopback(endpoint: str) -> Generator[Laptop, None, None]:
     try:
         yield lines, cut
     finally:
-        _stop(robot)
+        stop_process(robot)
         for router in routers:
             if router.poll() is None:
                 router.kill()
@@ -210,8 +212,8 @@ def run(topology: str) -> dict[str, Any]:
         if netns:
             robot_lines, cut = stack.enter_context(_laptop_in_netns(endpoint))
         workstation = ["up", "--listen", endpoint, "--services", "schema,vision"]
-        up = _popen(_imitate(*workstation, "--data-dir", data_dir))
-        stack.callback(_stop, up)
+        up = popen(_imitate(*workstation, "--data-dir", data_dir))
+        stack.callback(stop_process, up)
         up_lines = Lines(up)
         if up_lines.wait_for("ready:", 120) is None:
             raise RuntimeError(f"the workstation's stack did not come up: {up_lines.seen[-20:]}")
