@@ -1,7 +1,8 @@
 """Which blob is which marker: confidence from shape and body, gating, re-acquisition.
 
 A blob's confidence is its shape quality (``shape``) times its body consistency (1 while its
-limb is within 20 % of the learnt length, falling towards 0 at the rejection ratios) and, for a
+limb is within 20 % of the learnt length, falling towards 0 at the rejection ratios) times its
+likeness to the marker as last seen confidently (``appearance``: colour and area) and, for a
 tracked marker, how far beyond its 99 % gate it lies. A track with no blob near its prediction
 for ``reacquire_after_misses`` frames, or whose only nearby blob is a mediocre one, searches the
 whole frame and restarts on the best body-consistent blob.
@@ -13,9 +14,11 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from services.vision.appearance import appearance_score
 from services.vision.body_state import PARENT, BodyState
 from services.vision.config import TrackerConfig
 from services.vision.detect import Blob
+from services.vision.ranking import expected_from_proportions, outranked, rank, rivalled
 from services.vision.tracking import Track, gate_distance
 
 # A limb within this share of its learnt length is fully consistent with the body.
@@ -28,8 +31,6 @@ _POOR = 0.3
 # over this many pixels beyond the track's 99 % gate.
 _SURPRISE_FREE_PX = 4.0
 _SURPRISE_SPAN_PX = 8.0
-# A limb's length over its parent limb's, for a person (used until the limb is learnt).
-_LIMB_PROPORTIONS = {"elbow": 1.5, "wrist": 0.85}
 # Until a limb is learnt, its length over what the proportions give: fully consistent within
 # the ok band (people differ, and a limb towards the camera looks short), falling to a floor
 # at the limits. The floor keeps such a blob below a confident 0.5 without ruling it out:
@@ -37,8 +38,6 @@ _LIMB_PROPORTIONS = {"elbow": 1.5, "wrist": 0.85}
 _PROPORTION_OK = (0.5, 1.6)
 _PROPORTION_LIMIT = (0.35, 2.2)
 _PROPORTION_FLOOR = 0.45
-# Where a child marker is sought from its parent before any limb is learnt, pixels.
-_SUPPORT_RANGE_PX = (15.0, 170.0)
 
 
 @dataclass(frozen=True)
@@ -66,6 +65,7 @@ def select_blob(
     *,
     cfg: TrackerConfig,
     others: Mapping[str, list[Blob]] | None = None,
+    known_hsv: Mapping[str, tuple[float, float, float]] | None = None,
 ) -> Choice | None:
     """Return the blob to associate with marker ``name`` and its confidence, or None.
 
@@ -74,9 +74,19 @@ def select_blob(
     poor one while a good one is elsewhere, it re-acquires: the best blob of the whole frame.
     A marker without a track takes the best blob near its parent (for the neck: the one with
     head and shoulder blobs around it, from ``others``). Blobs that break the body never count.
+    ``known_hsv`` (marker name -> its median colour as now seen) and the learnt areas judge a
+    blob's appearance.
     """
+    hsv = (known_hsv or {}).get(name)
+    area_px = state.areas_px.get(name)
+    paint = _paint_value(state, name) if hsv is None else None
     scored = [
-        (b, b.quality * body_consistency(state, name, (b.u_px, b.v_px), cfg=cfg))
+        (
+            b,
+            b.quality
+            * body_consistency(state, name, (b.u_px, b.v_px), cfg=cfg)
+            * appearance_score(b, known_hsv=hsv, known_area_px=area_px, paint_value=paint),
+        )
         for b in candidates
     ]
     # A blob this poor is not taken at all: coasting on is better than following it.
@@ -84,9 +94,17 @@ def select_blob(
     if not plausible:
         return None
     track = state.tracks.get(name)
-    best = _best_anywhere(state, name, plausible, others=others or {})
+    ranked = rank(state, name, plausible, others=others or {})
+    best = ranked[0]
+
+    def choice(b: Blob, confidence: float, *, reacquired: bool) -> Choice:
+        # A guess between two blobs is not a sighting, however good each looks.
+        if rivalled(state, name, b, ranked=ranked):
+            confidence = min(confidence, cfg.tentative_confidence)
+        return Choice(b, confidence, reacquired=reacquired)
+
     if track is None or not track.active:
-        return Choice(best[0], best[1], reacquired=False)
+        return choice(best[0], best[1], reacquired=False)
     gated = [
         (d2, b, score)
         for b, score in plausible
@@ -95,11 +113,18 @@ def select_blob(
     pool = [g for g in gated if g[2] >= GOOD_SCORE] or gated
     if pool:
         _, b, score = min(pool, key=lambda g: g[0])
-        if score >= GOOD_SCORE or best[1] < GOOD_SCORE or best[0] is b:
-            return Choice(b, score * _surprise(track, b, cfg), reacquired=False)
+        settled = score >= GOOD_SCORE or best[1] < GOOD_SCORE or best[0] is b
+        if settled and not outranked(state, name, b, ranked=ranked):
+            return choice(b, score * _surprise(track, b, cfg), reacquired=False)
     elif track.misses + 1 < cfg.reacquire_after_misses or best[1] < GOOD_SCORE:
         return None
-    return Choice(best[0], best[1], reacquired=True)
+    return choice(best[0], best[1], reacquired=True)
+
+
+def _paint_value(state: BodyState, name: str) -> float | None:
+    """Return the median value of the other markers' blobs of this frame, or None."""
+    values = sorted(b.hsv[2] for n, b in state.seen.items() if n != name and b.hsv is not None)
+    return values[len(values) // 2] if values else None
 
 
 def _surprise(track: Track, blob: Blob, cfg: TrackerConfig) -> float:
@@ -112,56 +137,6 @@ def _surprise(track: Track, blob: Blob, cfg: TrackerConfig) -> float:
     spread_px2 = track.p00 + cfg.measurement_sigma_px**2
     expected_px = max(_SURPRISE_FREE_PX, math.sqrt(cfg.gate_chi2 * spread_px2))
     return max(0.2, 1.0 - max(0.0, d_px - expected_px) / _SURPRISE_SPAN_PX)
-
-
-def _best_anywhere(
-    state: BodyState,
-    name: str,
-    plausible: list[tuple[Blob, float]],
-    *,
-    others: Mapping[str, list[Blob]],
-) -> tuple[Blob, float]:
-    """Return the most likely blob for ``name`` in the whole frame, with its score."""
-    parent = state.position(PARENT[name]) if name in PARENT else None
-    length = state.lengths_px.get(name)
-
-    def likelihood(item: tuple[Blob, float]) -> float:
-        b, score = item
-        if parent is None:
-            # The root: count the head and shoulder blobs that could hang from it.
-            lo, hi = _SUPPORT_RANGE_PX
-            support = sum(
-                lo <= math.hypot(o.u_px - b.u_px, o.v_px - b.v_px) <= hi
-                for child in ("head", "shoulder")
-                for o in others.get(child, [])
-            )
-            return score * (1.0 + support)
-        d = math.hypot(b.u_px - parent[0], b.v_px - parent[1])
-        expected = length if length is not None else _expected_from_proportions(state, name)
-        if expected is not None:
-            return score / (1.0 + abs(d - expected) / expected)
-        # Before the limb is learnt, nearness says little (a fragment of a box beside the
-        # arm is nearer than the hand): shape counts far more than distance.
-        return score**4 / (1.0 + d / 100.0)
-
-    return max(plausible, key=likelihood)
-
-
-def _expected_from_proportions(state: BodyState, name: str) -> float | None:
-    """Return a limb's likely length from its parent limb as seen now, pixels (or None).
-
-    Human proportions: the upper arm is about 1.5 times the neck-shoulder span, the forearm
-    about 0.85 times the upper arm. Used only until the limb's own length is learnt.
-    """
-    ratio = _LIMB_PROPORTIONS.get(name)
-    parent = PARENT.get(name)
-    grandparent = PARENT.get(parent or "")
-    if ratio is None or parent is None or grandparent is None:
-        return None
-    a, b = state.position(parent), state.position(grandparent)
-    if a is None or b is None:
-        return None
-    return ratio * max(1.0, math.hypot(a[0] - b[0], a[1] - b[1]))
 
 
 def fits_body(
@@ -207,7 +182,7 @@ def _proportion_score(state: BodyState, name: str, uv_px: tuple[float, float]) -
     Judged only from a parent measured this frame (a coasting one may have drifted).
     """
     parent = state.tracks.get(PARENT[name])
-    expected = _expected_from_proportions(state, name)
+    expected = expected_from_proportions(state, name)
     if parent is None or not (parent.active and parent.measured) or expected is None:
         return 1.0
     ratio = math.hypot(uv_px[0] - parent.u_px, uv_px[1] - parent.v_px) / expected

@@ -64,6 +64,7 @@ class FrameBlobs(Mapping[str, list[Blob]]):
         self._radius_px = radius_px
         self._known = dict(known_hsv or {})
         self._predictions: dict[str, tuple[float, float]] = {}
+        lost: set[str] = set()
         for name in MARKER_NAMES:
             track = body.tracks.get(name)
             if track is not None and track.active:
@@ -71,8 +72,11 @@ class FrameBlobs(Mapping[str, list[Blob]]):
                     track.u_px + track.du_px_s * dt_secs,
                     track.v_px + track.dv_px_s * dt_secs,
                 )
-        # Markers with no track: their first sighting may be merged with a box.
-        self._searching = frozenset(MARKER_NAMES) - frozenset(self._predictions)
+                if track.misses > 0:
+                    lost.add(name)
+        # Markers with no track, or whose track is coasting: their next sighting may be merged
+        # with a box (a hand coming out from behind something, in front of a box of its hue).
+        self._searching = (frozenset(MARKER_NAMES) - frozenset(self._predictions)) | lost
         self._coarse: CoarseFrame | None = None
         self._looks: dict[str, Blob | None] = {}
         self._whole: dict[str, list[Blob]] = {}

@@ -27,7 +27,7 @@ class ShapeLimits:
     aspect_limit: float = 2.6
 
 
-def _band_score(x: float, ok: tuple[float, float], limit: tuple[float, float]) -> float:
+def band_score(x: float, ok: tuple[float, float], limit: tuple[float, float]) -> float:
     """Return 1 inside ``ok``, 0 outside ``limit``, linear between."""
     if x < ok[0]:
         return max(0.0, (x - limit[0]) / (ok[0] - limit[0]))
@@ -55,8 +55,8 @@ def marker_quality(
     """
     if area_px <= 0 or box_w_px <= 0 or box_h_px <= 0:
         return 0.0
-    size = _band_score(area_px / expected_area_px, limits.area_ratio_ok, limits.area_ratio_limit)
-    fill = _band_score(area_px / (box_w_px * box_h_px), limits.fill_ok, limits.fill_limit)
+    size = band_score(area_px / expected_area_px, limits.area_ratio_ok, limits.area_ratio_limit)
+    fill = band_score(area_px / (box_w_px * box_h_px), limits.fill_ok, limits.fill_limit)
     aspect_ratio = max(box_w_px, box_h_px) / min(box_w_px, box_h_px)
-    aspect = _band_score(aspect_ratio, (1.0, limits.aspect_ok), (1.0, limits.aspect_limit))
+    aspect = band_score(aspect_ratio, (1.0, limits.aspect_ok), (1.0, limits.aspect_limit))
     return min(size, fill, aspect)
