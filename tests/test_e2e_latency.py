@@ -58,13 +58,26 @@ def test_the_log_sums_each_command_s_hops_and_keeps_only_its_window():
     assert summary.hops[LINK_WAIT].p50_ms == pytest.approx(30.0)
     assert summary.total.max_ms == pytest.approx(38.0)
     assert summary.without_link_wait.max_ms == pytest.approx(8.0)
+    # A command that says when the link was free: the rest of its wait was its sender's.
+    trace = ArmTrace(
+        captured_t=0.0,
+        published_t=0.004,
+        received_t=0.005,
+        solved_t=0.006,
+        sendable_t=0.030,
+        sent_t=0.036,
+    )
+    log = ArmLatencyLog()
+    log.record(trace, robot_received_t=0.037, accepted_t=0.038)
+    hops = log.summary().hops
+    assert (hops[LINK_WAIT].p50_ms, hops["schema_send"].max_ms) == pytest.approx((24.0, 6.0))
 
 
 def test_the_report_names_the_largest_hop_and_checks_both_goals():
     def stats(ms: float) -> dict[str, float]:
         return {"p50_ms": ms, "p99_ms": ms, "max_ms": ms, "mean_ms": ms}
 
-    hops = dict(zip(HOPS, [4.0, 1.0, 0.2, 40.0, 1.0, 0.2], strict=True))
+    hops = dict(zip(HOPS, [4.0, 1.0, 0.2, 40.0, 0.5, 1.0, 0.2], strict=True))
     latency = {
         "commands": 10,
         "hops": {name: stats(ms) for name, ms in hops.items()},

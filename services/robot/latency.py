@@ -51,6 +51,7 @@ def hop_secs(trace: ArmTrace, robot_received_t: float, accepted_t: float) -> dic
         "published_t": trace.published_t,
         "received_t": trace.received_t,
         "solved_t": trace.solved_t,
+        "sendable_t": trace.sent_t if trace.sendable_t is None else trace.sendable_t,
         "sent_t": trace.sent_t,
         "robot_received_t": robot_received_t,
         "accepted_t": accepted_t,

@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 from services.schema.config import SchemaConfig
 from services.schema.description import ArmDescription
 from services.schema.ik import IkResult, solve_ik
-from services.schema.stream import LatestTargetGate
+from services.schema.stream import LatestTargetGate, Send
 from shared.messages import ArmTrace
 
 log = logging.getLogger(__name__)
@@ -127,7 +127,7 @@ class Follower:
                 command = self.gate.poll(now)
             if command is not None:
                 try:
-                    self._send(command.joints_rad, _trace(command.tag))
+                    self._send(command.joints_rad, _trace(command))
                 except Exception as exc:  # an absent robot must not stop following
                     self.failed_sends += 1
                     # Say it once, then every 100th time: a robot that is away stays away a while.
@@ -135,15 +135,22 @@ class Follower:
                         log.warning("robot/cmd/arm failed %d time(s): %s", self.failed_sends, exc)
 
 
-def _trace(stamps: object) -> ArmTrace | None:
-    """The trace of a command released now, from the stamps its target was offered with."""
-    if not isinstance(stamps, tuple):
+def _trace(command: Send) -> ArmTrace | None:
+    """The trace of a command released now, from the stamps its target was offered with.
+
+    The gate's clock is monotonic; the link's freeing is put on the Unix clock by the offset
+    between the two now.
+    """
+    if not isinstance(command.tag, tuple):
         return None
-    captured_t, published_t, received_t, solved_t = stamps
+    captured_t, published_t, received_t, solved_t = command.tag
+    sent_t = time.time()
+    link_free_t = sent_t - (time.monotonic() - command.link_free_secs)
     return ArmTrace(
         captured_t=captured_t,
         published_t=published_t,
         received_t=received_t,
         solved_t=solved_t,
-        sent_t=time.time(),
+        sendable_t=min(sent_t, max(solved_t, link_free_t)),
+        sent_t=sent_t,
     )

@@ -50,6 +50,9 @@ class Send:
     target_secs: float
     #: What the caller offered with the target (the node: its trace), handed back untouched.
     tag: object = None
+    #: When the link became free for this command (the last one's slot ended; -inf: none was
+    #: sent before). From there to ``at_secs`` the command waited for its sender, not the link.
+    link_free_secs: float = float("-inf")
 
 
 @dataclass
@@ -103,9 +106,9 @@ class LatestTargetGate:
             self.stats.unchanged += 1
             return None
         self._last_sent = joints
-        self._link_free_secs = now_secs + self.budget_secs
+        link_free_secs, self._link_free_secs = self._link_free_secs, now_secs + self.budget_secs
         self.stats.sent += 1
-        return Send(now_secs, joints, observed, tag)
+        return Send(now_secs, joints, observed, tag, link_free_secs)
 
 
 def plan_sends(

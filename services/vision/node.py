@@ -230,8 +230,11 @@ def _one_frame(
 
 
 def publish(messages: dict[str, dict[str, Any] | None], publishers: dict[str, Publisher]) -> None:
-    """Validate each payload into its contract type and publish it; None parts are skipped."""
-    for name, payload in messages.items():
+    """Validate each payload into its contract type and publish it; None parts are skipped.
+
+    The target goes first: immediate imitation waits for it, the other percepts wait for no one.
+    """
+    for name, payload in sorted(messages.items(), key=lambda item: item[0] != "target"):
         if payload is None:
             continue
         message = msgspec.convert(payload, PUBLICATIONS[name][1])

@@ -1,9 +1,10 @@
 """Frame-to-command latency of immediate imitation: the stamps a command carries, and their sum.
 
 A ``percept/target`` carries its frame's capture time (``t``) and when vision published it; the
-schema adds when it took the target, when its solution was ready and when the arm's link let it
-go; the robot, when the command reached its handler and when it accepted it. All are Unix
-seconds, so machines that share them keep their clocks in step (NTP).
+schema adds when it took the target, when its solution was ready, when the arm's link was free
+for it and when its sender let it go; the robot, when the command reached its handler and when
+it accepted it. All are Unix seconds, so machines that share them keep their clocks in step
+(NTP).
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ ARM_HOPS = (
     ("vision", "captured_t", "published_t"),
     ("vision_to_schema", "published_t", "received_t"),
     ("schema_ik", "received_t", "solved_t"),
-    ("link_wait", "solved_t", "sent_t"),
+    ("link_wait", "solved_t", "sendable_t"),
+    ("schema_send", "sendable_t", "sent_t"),
     ("schema_to_robot", "sent_t", "robot_received_t"),
     ("robot_accept", "robot_received_t", "accepted_t"),
 )
@@ -34,8 +36,11 @@ class ArmTrace(Request):
     received_t: UnixTime
     #: When its joint solution was ready (offered to the latest-target-wins gate).
     solved_t: UnixTime
-    #: When the gate let it go to the robot (the arm's link free).
+    #: When the schema's sender sent it to the robot.
     sent_t: UnixTime
+    #: When the arm's link was free for it: the last command's slot over, or ``solved_t``.
+    #: Missing: taken as ``sent_t`` (the whole wait counted as the link's).
+    sendable_t: UnixTime | None = None
 
 
 class LatencyStats(Message):
