@@ -1,6 +1,7 @@
 # The distributed set-up: a zenohd router, one container per service, a Rerun web viewer.
 # docker compose up --build, then: curl http://localhost:8000/health/** (zenohd REST),
-# http://localhost:9090 (Rerun web viewer), or `imitate query schema/info -e tcp/localhost:7447`.
+# http://localhost:9090 (Rerun web viewer: open it in a browser), or
+# `imitate query schema/info -e tcp/localhost:7447` (any Zenoh client: README "Docker compose").
 # The robot runs the embedded simulator; for the real robot see README "Two machines".
 x-service: &service
   build: .
@@ -9,6 +10,9 @@ x-service: &service
   depends_on: [router]
   environment:
     IMITATE_RECORDING_ID: imitate-compose
+    # One robot's stack among several on a router: IMITATE_NAMESPACE=lab/pioneer1 docker compose
+    # up (README "Several robots on one network"); unset, the keys are the contract's own.
+    IMITATE_NAMESPACE: ${IMITATE_NAMESPACE:-}
 
 services:
   router:

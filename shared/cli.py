@@ -104,7 +104,7 @@ def add_namespace_arg(group: argparse._ActionsContainer) -> None:
         "--namespace",
         metavar="NAME",
         type=namespace_arg,
-        default=os.environ.get(NAMESPACE_ENV),
+        default=os.environ.get(NAMESPACE_ENV) or None,  # compose passes an unset one as ""
         help="Zenoh namespace of this robot's stack, e.g. lab/pioneer1: its keys go out under "
         f"it and other stacks' keys stay apart (default ${NAMESPACE_ENV}, or none)",
     )

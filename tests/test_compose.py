@@ -16,7 +16,7 @@ from services.cli import build_parser
 from services.registry import available_services
 from services.security_cli import ROUTER_MOUNT
 from shared import keys
-from shared.cli import CREDENTIALS_ENV
+from shared.cli import CREDENTIALS_ENV, NAMESPACE_ENV
 from shared.security import SecurityFiles
 
 REPO = Path(__file__).resolve().parents[1]
@@ -44,6 +44,22 @@ def test_each_container_serves_a_real_target_through_the_router(container):
     # The service's own parser accepts the container's flags (it exits on an unknown one).
     module = importlib.import_module(f"services.{command[1]}.__main__")
     module.build_parser().parse_args(command[2:])
+
+
+@pytest.mark.parametrize("namespace", ["lab/pioneer1", ""])
+def test_each_container_takes_its_namespace_from_the_environment(monkeypatch, namespace):
+    # Compose hands IMITATE_NAMESPACE to every service container, unset as "" (no namespace).
+    assert COMPOSE["x-service"]["environment"][NAMESPACE_ENV] == "${IMITATE_NAMESPACE:-}"
+    monkeypatch.setenv(NAMESPACE_ENV, namespace)
+    for command in _serve_commands().values():
+        module = importlib.import_module(f"services.{command[1]}.__main__")
+        assert module.build_parser().parse_args(command[2:]).namespace == (namespace or None)
+
+
+def test_the_planner_has_a_container_with_its_store_on_a_volume():
+    planner = COMPOSE["services"]["planner"]
+    assert planner["command"][:2] == ["serve", "planner"]
+    assert "planner-data:/data" in planner["volumes"]
 
 
 def test_router_is_zenohd_with_rest_and_the_repo_config():
