@@ -8,15 +8,17 @@ service in its own process, the robot simulator) and then, as any Zenoh client c
 2. checks the body schema: FK -> IK -> FK round trips through ``schema/fk`` and ``schema/ik``;
 3. teaches the library synthetic letters by several writers (``library/learn``), classifies the
    hand path it saw (``library/classify``) and performs the template's unique representation
-   with the arm (deferred imitation: ``library/templates`` -> ``schema/path`` -> ``robot/cmd/arm``).
+   with the arm (deferred imitation: ``library/templates`` -> ``schema/path`` -> ``robot/cmd/arm``);
+4. imitates actions on objects (the door; ``demo_actions``, ``demo_door``);
+5. runs the paper's experiments, short (``demo_experiments``: Table 2, Figures 8-9).
 
-It prints a short summary and writes a Rerun recording (``DIR/<process>.rrd``, one recording id).
+It prints a short summary and writes a Rerun recording (``DIR/<process>.rrd``, one recording id,
+with the viewer's layout in ``demo.rrd``, ``demo_blueprint``).
 """
 
 from __future__ import annotations
 
 import math
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -28,9 +30,13 @@ import numpy as np
 import zenoh
 
 from services.demo_actions import actions_stage
+from services.demo_blueprint import send_blueprint
 from services.demo_door import door_stage
+from services.demo_experiments import Videos, experiments_stage
 from services.demo_library import perform_on_arm, teach_letters
 from services.demo_stack import Stack, StackError, demo_stack
+from services.demo_watch import TargetWatch
+from services.experiments_watch import LIBRARY_ARGS
 from services.registry import available_services
 from services.schema.config import FitConfig
 from services.schema.loader import load_description
@@ -38,7 +44,7 @@ from services.schema.path import fit_path_to_workspace
 from services.vision.letters import LETTERS
 from shared import keys
 from shared.codec import decode_error, encode
-from shared.messages import RobotState, Target
+from shared.messages import RobotState
 from shared.session import open_session
 
 #: Demonstrations vision plays before it stops publishing (the arm is then free for the rest).
@@ -66,6 +72,8 @@ class DemoConfig:
     demo_frames: int = 90
     # Waypoints of the deferred performance sent to the arm.
     perform_waypoints: int = 24
+    # Run the short experiments (Table 2, Figures 8-9) at the end.
+    experiments: bool = True
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -114,9 +122,23 @@ class Client:
         raise DemoError(f"{key}: no reply")
 
 
+#: What the demo says it will do, before it starts.
+OPENING = (
+    "imitate demo: starts the stack (router, robot simulator, schema, library, planner, vision) "
+    "on a free port, then over Zenoh: the arm follows a rendered demonstrator's hand, FK->IK->FK "
+    "checks, the library learns and recognises letters and the arm performs one, the planner "
+    "learns and opens the door, and the paper's Table 2 and Figures 8-9 run short through "
+    "vision (a few minutes)"
+)
+
+
 def run_demo(cfg: DemoConfig) -> DemoSummary:
     """Start a stack, run every stage, stop the stack; return the summary."""
     summary = DemoSummary()
+    summary.add(OPENING)
+    started = time.monotonic()
+    summary.values["started"] = started
+    videos = Videos() if cfg.experiments and "library" in available_services() else None
     # The demonstration plays once every other service is up, so none of them misses it.
     others = [name for name in available_services() if name != "vision"]
     vision_args = [
@@ -130,22 +152,36 @@ def run_demo(cfg: DemoConfig) -> DemoSummary:
         f"start_after:{','.join(others)}",
     ]
     try:
-        with demo_stack(rerun=cfg.rerun, data_dir=cfg.data_dir, vision_args=vision_args) as stack:
-            summary.add(f"stack up on {stack.endpoint}: {', '.join(available_services())}")
+        with demo_stack(
+            rerun=cfg.rerun,
+            data_dir=cfg.data_dir,
+            vision_args=vision_args,
+            library_args=LIBRARY_ARGS,
+        ) as stack:
+            send_blueprint(cfg.rerun)
+            took = time.monotonic() - started
+            summary.add(
+                f"stack up on {stack.endpoint} in {took:.0f} s: {', '.join(stack.services)}"
+            )
             with open_session(stack.zenoh_cfg) as session:
                 try:
-                    _stages(Client(session), cfg, summary, stack=stack)
+                    _stages(Client(session), cfg, summary, stack=stack, videos=videos)
                 finally:
                     if "watch" in summary.values:
                         summary.values.pop("watch").close()
     except StackError as exc:
         summary.fail(str(exc))
+    finally:
+        if videos is not None:
+            videos.close()
     if cfg.rerun.startswith("save:"):
         summary.add(f"Rerun recording: rerun {cfg.rerun[5:]}/*.rrd")
     return summary
 
 
-def _stages(client: Client, cfg: DemoConfig, summary: DemoSummary, *, stack: Stack) -> None:
+def _stages(
+    client: Client, cfg: DemoConfig, summary: DemoSummary, *, stack: Stack, videos: Videos | None
+) -> None:
     stages: list[tuple[str, Callable[[], None]]] = [
         ("immediate imitation", lambda: _watch(client, cfg, summary)),
         ("body schema", lambda: _schema(client, cfg, summary)),
@@ -157,12 +193,26 @@ def _stages(client: Client, cfg: DemoConfig, summary: DemoSummary, *, stack: Sta
         ]
     if {"planner", "vision"} <= set(available_services()):
         stages.append(("imitation of actions on objects", lambda: _objects(client, summary, stack)))
-    for name, stage in stages:
-        summary.add(f"== {name}")
+    if videos is not None and "robot" in stack.services:
+        stages.append(
+            (
+                "the paper's experiments, short",
+                lambda: _experiments(client, summary, stack, videos=videos),
+            )
+        )
+    for k, (name, stage) in enumerate(stages, start=1):
+        elapsed = time.monotonic() - summary.values["started"]
+        summary.add(f"== [{k}/{len(stages)}, {elapsed:.0f} s] {name}")
         try:
             stage()
-        except DemoError as exc:
+        except (DemoError, RuntimeError) as exc:
             summary.fail(f"{name}: {exc}")
+
+
+def _experiments(client: Client, summary: DemoSummary, stack: Stack, *, videos: Videos) -> None:
+    summary.values["experiments"] = experiments_stage(
+        client, stack.zenoh_cfg, summary.add, videos=videos
+    )
 
 
 def _objects(client: Client, summary: DemoSummary, stack: Stack) -> None:
@@ -170,46 +220,10 @@ def _objects(client: Client, summary: DemoSummary, stack: Stack) -> None:
     door_stage(client, summary.add, DemoError, zenoh_cfg=stack.zenoh_cfg, truth=stack.truth)
 
 
-class _Watch:
-    """Follows percept/target and robot/state while vision plays its demonstrations."""
-
-    def __init__(self, client: Client, *, loop: int, total: int) -> None:
-        self.loop, self.total = loop, total
-        self.targets: dict[int, list[float]] = {}
-        self.states: list[RobotState] = []
-        self.start: int | None = None
-        self.whole = threading.Event()
-        self.finished = threading.Event()
-        self._subs = [
-            client.session.declare_subscriber(keys.PERCEPT_TARGET, self._on_target),
-            client.session.declare_subscriber(keys.ROBOT_STATE, self._on_state),
-        ]
-
-    def _on_target(self, sample: zenoh.Sample) -> None:
-        target = msgspec.json.decode(sample.payload.to_bytes(), type=Target)
-        self.targets[target.seq] = target.pose
-        first = target.seq - (self.loop - 3)
-        # A demonstration is whole when nearly every frame of one loop gave a target.
-        at_loop_end = not self.whole.is_set() and first >= 0 and first % self.loop == 0
-        if at_loop_end and all(first + i in self.targets for i in range(self.loop - 2)):
-            self.start = first
-            self.whole.set()
-        if target.seq >= self.total - 3:
-            self.finished.set()
-
-    def _on_state(self, sample: zenoh.Sample) -> None:
-        self.states.append(msgspec.json.decode(sample.payload.to_bytes(), type=RobotState))
-
-    def close(self) -> None:
-        for sub in self._subs:
-            sub.undeclare()
-        self._subs = []
-
-
 def _watch(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
     """Collect one whole demonstration from percept/target, and the arm following it."""
     loop = cfg.demo_frames
-    watch = _Watch(client, loop=loop, total=LOOPS * loop)
+    watch = TargetWatch(client.session, loop=loop, total=LOOPS * loop)
     summary.values["watch"] = watch
     if not watch.whole.wait(LOOPS * loop / 30.0 + 20.0) or watch.start is None:
         raise DemoError(f"saw {len(watch.targets)} targets, not one whole demonstration")

@@ -34,12 +34,7 @@ import zenoh
 from services.demo_library import Asks, perform_on_arm
 from services.experiments_metrics import curvature_change_per_m2, path_error_mm
 from services.experiments_table2 import seen_points
-from services.experiments_video import (
-    Demonstration,
-    Timing,
-    video_frames,
-    write_demonstrations,
-)
+from services.experiments_video import Demonstration, Rendered, Timing, render_video
 from services.experiments_watch import Seen, watch_video
 from services.library.samples import load_jsonl, select
 from shared import keys
@@ -138,33 +133,47 @@ def _measure(path_m: np.ndarray, demonstrated_m: np.ndarray) -> dict[str, float]
     }
 
 
+def chosen(cfg: Fig9Config) -> list[int]:
+    """The demonstrations: one seeded chartraj sample of each letter, their file positions."""
+    samples = load_jsonl(data_path("chartraj_half"))
+    rng = np.random.default_rng(cfg.seed)
+    return [
+        int(rng.choice([k for k, s in enumerate(samples) if s.label == c])) for c in cfg.letters
+    ]
+
+
+def render_fig9(cfg: Fig9Config, folder: Path) -> Rendered:
+    """Render the letters into ``folder/fig9.avi``."""
+    samples = load_jsonl(data_path("chartraj_half"))
+    demos = [Demonstration(samples[k].label, samples[k].points) for k in chosen(cfg)]
+    return render_video(folder / "fig9.avi", demos, cfg.timing, seed=cfg.seed)
+
+
 def run_fig9(
     client: Asks,
     zenoh_cfg: ZenohConfig,
     cfg: Fig9Config,
     *,
     say: Callable[[str], None] = print,
+    rendered: Rendered | None = None,
 ) -> dict[str, Any]:
-    """Watch, mimic, classify and perform each letter; the JSON report."""
-    samples = load_jsonl(data_path("chartraj_half"))
-    index = [k for k, s in enumerate(samples) if s.label in cfg.letters]
-    rng = np.random.default_rng(cfg.seed)
-    shown = [int(rng.choice([k for k in index if samples[k].label == c])) for c in cfg.letters]
-    demos = [Demonstration(samples[k].label, samples[k].points) for k in shown]
+    """Watch, mimic, classify and perform each letter (rendered unless given); the report."""
+    shown = chosen(cfg)
     with tempfile.TemporaryDirectory(prefix="imitate-fig9-") as scratch:
-        video = Path(scratch) / "letters.avi"
-        windows = write_demonstrations(video, demos, cfg.timing, seed=cfg.seed)
-        frames = video_frames(len(demos), cfg.timing)
-        say(
-            f"  vision watches {', '.join(cfg.letters)} ({frames} frames); the arm follows the hand"
+        if rendered is None:
+            rendered = render_fig9(cfg, Path(scratch))
+        names = ", ".join(cfg.letters)
+        say(f"  vision watches {names} ({rendered.frames} frames); the arm follows the hand")
+        watched = watch_video(
+            client, zenoh_cfg, rendered.path, windows=rendered.windows, frames=rendered.frames
         )
-        watched = watch_video(client, zenoh_cfg, video, windows=windows, frames=frames)
+    windows = rendered.windows
     taught = _teach(client, cfg, shown)
     letters: dict[str, Any] = {}
-    for demo, whole, window in zip(demos, watched.movements, windows, strict=True):
+    for label, whole, window in zip(cfg.letters, watched.movements, windows, strict=True):
         seen = None if whole is None else whole.within(window)
         if whole is None or seen is None or len(seen.t_secs) < 5:
-            letters[demo.label] = {"cut": False}
+            letters[label] = {"cut": False}
             continue
         t0, t1 = float(seen.t_secs[0]), float(seen.t_secs[-1]) + CATCH_UP_SECS
         followed = [s for s in watched.states if t0 <= s.t <= t1]
@@ -176,18 +185,18 @@ def run_fig9(
             },
             "mimicry": _measure(_tool_path_m(client, followed), seen.points_m),
         }
-        label = client.ask(keys.LIBRARY_CLASSIFY, {"points": seen_points(whole)})["label"]
-        row["classified_as"] = label
-        if label is not None:
-            template = client.ask(keys.library_template(label))["templates"][0]["path"]
+        given = client.ask(keys.LIBRARY_CLASSIFY, {"points": seen_points(whole)})["label"]
+        row["classified_as"] = given
+        if given is not None:
+            template = client.ask(keys.library_template(given))["templates"][0]["path"]
             placed = place_like(np.asarray(template, float), seen)
-            say(f"  {demo.label}: classified {label!r}; the arm performs its template")
+            say(f"  {label}: classified {given!r}; the arm performs its template")
             performed, reachable = _perform(client, placed, cfg.waypoints)
             row["performance"] = _measure(performed, seen.points_m) | {"reachable": reachable}
-        letters[demo.label] = row
+        letters[label] = row
     return {
         "data": "chartraj_half",
-        "demonstrations": {d.label: k for d, k in zip(demos, shown, strict=True)},
+        "demonstrations": dict(zip(cfg.letters, shown, strict=True)),
         "seed": cfg.seed,
         "library_taught": taught,
         "letters": letters,

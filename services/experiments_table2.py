@@ -25,12 +25,7 @@ import numpy as np
 from services.demo_library import Asks
 from services.experiments_metrics import PAPER_AVERAGE_PCT, PAPER_TABLE2, average_pct, spread
 from services.experiments_metrics import table2 as table2_rows
-from services.experiments_video import (
-    Demonstration,
-    Timing,
-    video_frames,
-    write_demonstrations,
-)
+from services.experiments_video import Demonstration, Rendered, Timing, render_video
 from services.experiments_watch import Seen, watch_video
 from services.library.samples import Sample, folds, load_jsonl, select
 from shared import keys
@@ -102,28 +97,36 @@ def _fold_outcomes(
     return out
 
 
+def render_table2(cfg: Table2Config, folder: Path) -> Rendered:
+    """Render the run's demonstrations into ``folder/table2.avi``."""
+    demos = [Demonstration(s.label, s.points) for s in letters(cfg)]
+    return render_video(folder / "table2.avi", demos, cfg.timing, seed=cfg.render_seed)
+
+
 def run_table2(
     client: Asks,
     zenoh_cfg: ZenohConfig,
     cfg: Table2Config,
     *,
     say: Callable[[str], None] = print,
+    rendered: Rendered | None = None,
 ) -> dict[str, Any]:
-    """Render, watch, then classify per seed through vision and directly; the JSON report."""
+    """Render (unless given), watch, classify per seed through vision and directly; the report."""
     samples = letters(cfg)
     labels = [s.label for s in samples]
-    demos = [Demonstration(s.label, s.points) for s in samples]
     with tempfile.TemporaryDirectory(prefix="imitate-table2-") as scratch:
-        video = Path(scratch) / "letters.avi"
-        say(f"  rendering {len(demos)} demonstrations ({cfg.timing.total_frames} frames each)")
-        windows = write_demonstrations(video, demos, cfg.timing, seed=cfg.render_seed)
-        frames = video_frames(len(demos), cfg.timing)
-        say(f"  vision watches {frames} frames at 30 fps (about {frames / 30:.0f} s)")
+        if rendered is None:
+            say(
+                f"  rendering {len(samples)} demonstrations ({cfg.timing.total_frames} frames each)"
+            )
+            rendered = render_table2(cfg, Path(scratch))
+        frames = rendered.frames
+        say(f"  vision watches {len(samples)} letters: {frames} frames, {frames / 30:.0f} s")
         watched = watch_video(
             client,
             zenoh_cfg,
-            video,
-            windows=windows,
+            rendered.path,
+            windows=rendered.windows,
             frames=frames,
             progress=lambda done, total: say(f"    frame {done}/{total}"),
         )
@@ -133,12 +136,9 @@ def run_table2(
     runs: dict[str, list[dict[str, dict[str, float]]]] = {"vision": [], "direct": []}
     for seed in cfg.seeds:
         _, fold = folds(samples, seed=seed)
-        runs["vision"].append(
-            table2_rows(_fold_outcomes(client, seen, labels=labels, fold=fold, empty=empty))
-        )
-        runs["direct"].append(
-            table2_rows(_fold_outcomes(client, direct, labels=labels, fold=fold, empty=empty))
-        )
+        for name, points in (("vision", seen), ("direct", direct)):
+            outcomes = _fold_outcomes(client, points, labels=labels, fold=fold, empty=empty)
+            runs[name].append(table2_rows(outcomes))
     _reset(client, empty)
     return {
         "data": "pbdlib_letters",

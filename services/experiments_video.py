@@ -96,6 +96,23 @@ def video_frames(count: int, timing: Timing) -> int:
     return count * timing.total_frames + int(FPS)
 
 
+@dataclass(frozen=True)
+class Rendered:
+    """A rendered video: its file, each letter's frames ``[start, end)``, its frame count."""
+
+    path: Path
+    windows: list[tuple[int, int]]
+    frames: int
+
+
+def render_video(
+    path: Path, demonstrations: Sequence[Demonstration], timing: Timing, *, seed: int
+) -> Rendered:
+    """:func:`write_demonstrations` to ``path``, with what the watch needs to know of it."""
+    windows = write_demonstrations(path, demonstrations, timing, seed=seed)
+    return Rendered(path, windows, video_frames(len(demonstrations), timing))
+
+
 def write_demonstrations(
     path: Path, demonstrations: Sequence[Demonstration], timing: Timing, *, seed: int
 ) -> list[tuple[int, int]]:
