@@ -81,7 +81,7 @@ def test_schema_follows_the_newest_targets_after_its_solver_stalled(
     started, client, monkeypatch, target_offers
 ):
     stall = Stall()
-    monkeypatch.setattr(Follower, "offer", lambda _self, pose, t_secs=None: stall(pose))
+    monkeypatch.setattr(Follower, "offer", lambda _self, pose, t_secs=None, **_: stall(pose))
     started.start(run_schema, SchemaConfig(), name="schema")
     try:
         _publish_targets(client, stall, target_offers, 50)
