@@ -41,6 +41,9 @@ FRAME_MS = 1000.0 / 30.0
 #: One full 5-joint update on the 9600-baud arm link, ms (46.9).
 SLOT_MS = 1e3 * link_budget_secs(5)
 PROBES = 300
+#: The simulator's camera (robot/camera) is not on this path (vision watches the demonstrator)
+#: and a real robot has none yet; rendering it would take a fifth of a core of this machine.
+NO_ROBOT_CAMERA = ["--cfg", "camera.enabled:false"]
 
 
 def _to_stderr(line: str) -> None:
@@ -48,10 +51,19 @@ def _to_stderr(line: str) -> None:
 
 
 def run(
-    *, quick: bool = False, frames: int | None = None, progress: Callable[[str], None] = _to_stderr
+    *,
+    quick: bool = False,
+    frames: int | None = None,
+    commands: int | None = None,
+    progress: Callable[[str], None] = _to_stderr,
 ) -> dict[str, Any]:
-    """Run the stack for ``frames`` frames (1200; 150 when ``quick``) and report the hops."""
+    """Run the stack for ``frames`` frames and ``commands`` accepted commands; report the hops.
+
+    Defaults: 1200 frames and 1000 commands (the frames latest target wins dropped never become
+    commands); ``quick``: 150 frames, any number of commands.
+    """
     want = frames or (150 if quick else 1200)
+    least = commands if commands is not None else (1 if quick or frames else 1000)
     endpoint = free_endpoint()
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="imitate-e2e-") as data_dir:
@@ -59,7 +71,12 @@ def run(
         # for its servos to settle (about a second), a start-up cost, not the loop's.
         stages = [
             Supervisor(
-                UpConfig(listen=[endpoint], services=names, data_dir=Path(data_dir)),
+                UpConfig(
+                    listen=[endpoint],
+                    services=names,
+                    data_dir=Path(data_dir),
+                    extra_args={"robot": NO_ROBOT_CAMERA},
+                ),
                 rerun_sink="off",
             )
             for names in (["robot", "schema"], ["vision"])
@@ -72,9 +89,11 @@ def run(
                     wait_arm_ready(client, within_secs=60)
                     stages[1].start()
                     _wait_up(client, ["vision"])
-                    progress(f"e2e: stack up on {endpoint}; watching {want} frames at 30 fps")
-                    seen = _watch_frames(client, want, within_secs=want / 10 + 120)
-                    health = _robot_health(client)
+                    progress(
+                        f"e2e: stack up on {endpoint}; watching {want} frames at 30 fps "
+                        f"and at least {least} commands"
+                    )
+                    seen, health = _watch(client, want, least, within_secs=want / 10 + 180)
                     anchor = _raw_hop_ms(endpoint)
             finally:
                 for stage in reversed(stages):
@@ -138,24 +157,37 @@ def wait_arm_ready(client: zenoh.Session, *, within_secs: float) -> None:
     raise RuntimeError(f"the robot took no arm command within {within_secs:.0f} s")
 
 
-def _watch_frames(client: zenoh.Session, want: int, *, within_secs: float) -> int:
-    """Count ``percept/target`` publications until ``want`` came; return how many came."""
+def _watch(
+    client: zenoh.Session, frames: int, commands: int, *, within_secs: float
+) -> tuple[int, RobotHealth]:
+    """Until ``frames`` targets came and the robot accepted ``commands`` traced commands.
+
+    Returns the frames seen and ``health/robot`` at that moment.
+    """
     count = 0
     enough = threading.Event()
 
     def on_target(_sample: zenoh.Sample) -> None:
         nonlocal count
         count += 1
-        if count >= want:
+        if count >= frames:
             enough.set()
 
+    deadline = time.monotonic() + within_secs
     subscriber = client.declare_subscriber(keys.PERCEPT_TARGET, on_target)
     try:
         if not enough.wait(within_secs):
-            raise RuntimeError(f"only {count} of {want} frames came within {within_secs:.0f} s")
+            raise RuntimeError(f"only {count} of {frames} frames came within {within_secs:.0f} s")
+        while True:
+            health = _robot_health(client)
+            done = 0 if health.arm_latency is None else health.arm_latency.commands
+            if done >= commands:
+                return count, health
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"only {done} of {commands} commands within {within_secs:.0f} s")
+            time.sleep(1.0)  # about 21 more commands a second at most
     finally:
         subscriber.undeclare()
-    return count
 
 
 def _robot_health(client: zenoh.Session) -> RobotHealth:
