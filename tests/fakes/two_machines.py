@@ -17,6 +17,7 @@ import json
 import os
 import queue
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -36,10 +37,17 @@ from shared.waits import wait_for_services
 
 REPO = Path(__file__).resolve().parents[2]
 WORKSTATION, LAPTOP = "10.77.0.1", "10.77.0.2"
+#: The router's port in the laptop's namespace test: that network has nothing else on it.
 PORT = 7447
 #: A joint that moved by more than this since the last look was commanded.
 MOVED_RAD = 0.02
 LOSS_WITHIN_SECS = 40.0  # a cut cable is noticed after Zenoh's lease (10 s) at the latest
+
+
+def _free_port(host: str) -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind((host, 0))
+        return int(sock.getsockname()[1])
 
 
 def _ip(*args: str, netns_pid: int | None = None) -> None:
@@ -137,7 +145,7 @@ def _laptop_in_netns(endpoint: str) -> Generator[Laptop, None, None]:
 @contextmanager
 def _laptop_on_loopback(endpoint: str) -> Generator[Laptop, None, None]:
     """The robot behind a router of its own on 127.0.0.2 that joins the workstation's."""
-    own = f"tcp/127.0.0.2:{PORT}"
+    own = f"tcp/127.0.0.2:{_free_port('127.0.0.2')}"
     router_code = (
         "import signal, threading; from shared.session import open_session, router_config; "
         f"s = open_session(router_config([{own!r}], connect=[{endpoint!r}])); "
@@ -205,7 +213,8 @@ def run(topology: str) -> dict[str, Any]:
     out: dict[str, Any] = {"topology": topology}
     subprocess.run(["ip", "link", "set", "lo", "up"], check=False, capture_output=True)
     netns = topology == "netns"
-    endpoint = f"tcp/{WORKSTATION if netns else '127.0.0.1'}:{PORT}"
+    # The loopback variant shares this machine's network: free ports there.
+    endpoint = f"tcp/{WORKSTATION}:{PORT}" if netns else f"tcp/127.0.0.1:{_free_port('127.0.0.1')}"
     with tempfile.TemporaryDirectory() as data_dir, ExitStack() as stack:
         # The cable first (the workstation listens on its address); the laptop's own router
         # after the workstation's (a router dials its peers once at start).
