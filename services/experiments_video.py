@@ -6,8 +6,10 @@ the letter, rests, and goes home again. The rests are longer than the library's 
 (``SegmentationConfig.pause_secs``, 0.4 s), so its segmenter cuts the letter alone out of the
 stream; home is the centre of the letter's bounding box, so the renderer places every letter
 as it would alone and the wrist is at the same pixel between two demonstrations (one video, no
-jump for the tracker). The frames of each letter are known, so a movement the library cut out
-of ``percept/target`` is matched to its demonstration by its frames (``seq``).
+jump for the tracker); the video starts with 2 s of its first frame, so the arm that follows
+the hand is home before the first letter. The frames of each letter are known, so a movement
+the library cut out of ``percept/target`` is matched to its demonstration by its frames
+(``seq``).
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ from services.vision.render import RenderConfig, render_lazily
 
 #: Frames per second of the video (the renderer's and a camera's).
 FPS = 30.0
+#: Still frames before the first demonstration (the first frame, 2 s): the arm, which follows
+#: the hand, is at home before the first letter starts.
+LEAD_FRAMES = 60
 
 
 @dataclass(frozen=True)
@@ -87,13 +92,13 @@ def wrist_path(points: np.ndarray, timing: Timing) -> np.ndarray:
 
 def letter_windows(count: int, timing: Timing) -> list[tuple[int, int]]:
     """Frames ``[start, end)`` of each demonstration's letter in the video."""
-    per, start = timing.total_frames, timing.letter_start
+    per, start = timing.total_frames, LEAD_FRAMES + timing.letter_start
     return [(k * per + start, k * per + start + timing.letter_frames) for k in range(count)]
 
 
 def video_frames(count: int, timing: Timing) -> int:
     """Frames of the video of ``count`` demonstrations (with its still last second)."""
-    return count * timing.total_frames + int(FPS)
+    return LEAD_FRAMES + count * timing.total_frames + int(FPS)
 
 
 @dataclass(frozen=True)
@@ -136,8 +141,9 @@ def write_demonstrations(
             wrist = tuple(map(tuple, wrist_path(demo.points, timing).tolist()))
             frames, _ = render_lazily(replace(cfg, path=wrist))
             for frame in frames:
-                writer.write(frame)
-            last = [frame]
+                for _ in range(1 if last else LEAD_FRAMES + 1):
+                    writer.write(frame)
+                last = [frame]
         # A still last second: the last letter's movement ends however the percept jitters.
         for frame in last * int(FPS):
             writer.write(frame)

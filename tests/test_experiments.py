@@ -18,6 +18,7 @@ from services.experiments_metrics import (
     table2,
 )
 from services.experiments_video import (
+    LEAD_FRAMES,
     Demonstration,
     Timing,
     letter_windows,
@@ -78,11 +79,11 @@ def test_a_demonstration_rests_around_its_letter():
     np.testing.assert_allclose(path[0], home)
     np.testing.assert_allclose(path[start - 5 : start], np.repeat(letter[:1], 5, axis=0))
     np.testing.assert_allclose(path[start + 30 : start + 35], np.repeat(letter[-1:], 5, axis=0))
-    per = 3 * 5 + 2 * 4 + 30
+    per, start = 3 * 5 + 2 * 4 + 30, LEAD_FRAMES + start
     assert letter_windows(2, timing) == [(start, start + 30), (per + start, per + start + 30)]
 
 
-def test_the_video_holds_every_frame_and_a_still_last_second(tmp_path):
+def test_the_video_holds_every_frame_between_a_still_lead_and_a_still_last_second(tmp_path):
     timing = Timing(letter_frames=10, rest_frames=3, move_frames=2)
     letter = np.column_stack([np.linspace(0, 1, 20), np.linspace(0, 1, 20) ** 2])
     rendered = render_video(tmp_path / "v.avi", [Demonstration("x", letter)], timing, seed=0)
@@ -94,8 +95,10 @@ def test_the_video_holds_every_frame_and_a_still_last_second(tmp_path):
             break
         frames.append(frame)
     capture.release()
-    assert len(frames) == rendered.frames == timing.total_frames + 30
+    assert len(frames) == rendered.frames == LEAD_FRAMES + timing.total_frames + 30
     assert np.array_equal(frames[-1], frames[-30])
+    # (the first frame OpenCV reads back differs by a few grey levels from the copies after it)
+    assert np.array_equal(frames[1], frames[LEAD_FRAMES])
 
 
 def test_each_letter_takes_the_movement_that_covers_most_of_it():
