@@ -49,6 +49,7 @@ class Joints:
     def __init__(self) -> None:
         self.start: list[float] | None = None
         self.latest: list[float] | None = None
+        self.connected = threading.Event()
         self.moved = threading.Event()
 
     def on_sample(self, sample: zenoh.Sample) -> None:
@@ -57,6 +58,7 @@ class Joints:
             return
         self.start = self.start or list(state.joints_rad)
         self.latest = list(state.joints_rad)
+        self.connected.set()
         if max(abs(a - b) for a, b in zip(self.latest, self.start, strict=True)) > MOVED_RAD:
             self.moved.set()
 
@@ -94,6 +96,9 @@ def test_two_namespaced_stacks_on_one_router_each_command_only_their_own_robot(
         ]
         publisher = one.declare_publisher(keys.PERCEPT_TARGET)
         try:
+            # Both robots on their simulators and publishing before anything is commanded.
+            for watched in joints.values():
+                assert watched.connected.wait(30), "a robot never said it was connected"
             assert wait_for_match(publisher)
             # A hand moving sideways in front of the arm, at a camera's pace, in the first
             # namespace only; bounded, and done once its robot moved.
