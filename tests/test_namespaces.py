@@ -17,6 +17,7 @@ import msgspec
 import pytest
 import zenoh
 
+from services.cli import main
 from shared import keys
 from shared.codec import encode
 from shared.messages import RobotState, Target
@@ -122,3 +123,18 @@ def test_two_namespaced_stacks_on_one_router_each_command_only_their_own_robot(
             publisher.undeclare()
             for subscriber in subscribers:
                 subscriber.undeclare()
+
+
+@pytest.mark.parametrize("bad", ["lab/*", "lab//p1", "/lab", "lab/p1/", "lab/$p", ""])
+def test_a_namespace_that_zenoh_would_not_take_is_a_usage_error(bad, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["query", "health/robot", "--namespace", bad])
+    assert exit_info.value.code == 2
+    assert "namespace" in capsys.readouterr().err
+
+
+def test_a_namespace_with_secure_is_refused_before_anything_starts(tmp_path, capsys):
+    code = main(["up", "--namespace", "lab/pioneer1", "--secure", "--data-dir", str(tmp_path)])
+    assert code == 2
+    assert "--namespace does not work with --secure" in capsys.readouterr().err
+    assert not (tmp_path / "security").exists()
