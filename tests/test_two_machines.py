@@ -20,10 +20,10 @@ from tests.conftest import REPO
 
 
 def namespaces_available() -> bool:
-    """True when this user may make a user and network namespace and has ip and nsenter."""
+    """True when this user may make a user and network namespace, and a veth pair inside it."""
     if not (shutil.which("unshare") and shutil.which("ip") and shutil.which("nsenter")):
         return False
-    probe = ["unshare", "-rn", "ip", "link", "set", "lo", "up"]
+    probe = ["unshare", "-rn", "ip", "link", "add", "probe0", "type", "veth", "peer", "probe1"]
     return subprocess.run(probe, capture_output=True, check=False).returncode == 0
 
 
