@@ -93,17 +93,24 @@ def path_error_mm(demonstrated_m: np.ndarray, achieved_m: np.ndarray) -> tuple[f
     return float(np.median(d)), float(np.percentile(d, 95))
 
 
-def curvature_change_per_m2(path_m: np.ndarray, *, step_m: float = 0.002) -> float:
+def curvature_change_per_m2(path_m: np.ndarray, *, vertices: int = 32) -> float:
     """Mean |dκ/ds| along a path, 1/m²: how much its bending changes (0 on lines and arcs).
 
-    The path is resampled every ``step_m``; κ is the turning angle between successive steps
-    over the step. A hand's tremor or a stop-and-go arm raises it; a smooth stroke keeps it low.
+    The path is resampled to ``vertices`` points evenly spaced along its length, so that paths
+    read back at different densities (a robot's states, a percept's frames) are compared at the
+    same one; κ is the turning angle at each point over the spacing. A hand's tremor or a
+    stop-and-go arm raises it; a smooth stroke keeps it low.
 
     Args:
         path_m: (n, d) metres.
-        step_m: resampling step, metres.
+        vertices: points of the resampled path.
     """
-    p = resample_by_length(path_m, step_m)
+    p = np.asarray(path_m, float)
+    length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
+    if length <= 0.0 or vertices < 4:
+        return float("nan")
+    step_m = length / (vertices - 1)
+    p = resample_by_length(p, step_m)
     if len(p) < 4:
         return float("nan")
     seg = np.diff(p, axis=0)

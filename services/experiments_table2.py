@@ -182,31 +182,30 @@ def _summary(per_seed: list[dict[str, dict[str, float]]]) -> dict[str, Any]:
     return {"rows": rows, "average_pct": spread([average_pct(t) for t in per_seed])}
 
 
+def _cells(row: dict[str, Any]) -> str:
+    pct = row["percentage"]
+    pct = pct["mean"] if isinstance(pct, dict) else pct
+    counts = " ".join(f"{int(row[c]):>4}" for c in _COLS)
+    return f"{counts} {pct:6.1f}"
+
+
 def format_table2(report: dict[str, Any]) -> list[str]:
-    """The report as the paper's table, vision beside direct beside the paper, one line a class."""
-    n_seeds = len(report["seeds"])
+    """The paper's columns through vision, directly and in the paper, one line a class."""
+    head = "  Val  Cls  Mis  NoC      %"
     lines = [
-        f"  {'Class':<5} | through vision: Values Classified Missed NoClass   % "
-        f"| direct: %      | paper: Values Classified Missed NoClass   %",
+        f"  {'':<5} | {'through vision':<27} | {'fed directly':<27} | the paper",
+        f"  {'Class':<5} |{head} |{head} |{head}",
     ]
     for label in report["classes"]:
         v, d = report["vision"]["rows"][label], report["direct"]["rows"][label]
         p = report["paper"]["rows"].get(label)
-        paper = (
-            f"{p['values']:>6} {p['classified']:>10} {p['missed']:>6} {p['unclassified']:>7} "
-            f"{p['percentage']:5.1f}"
-            if p
-            else "-"
-        )
-        lines.append(
-            f"  {label:<5} | {v['values']:>21} {v['classified']:>10} {v['missed']:>6} "
-            f"{v['unclassified']:>7} {v['percentage']['mean']:5.1f} "
-            f"| {d['percentage']['mean']:5.1f} ± {d['percentage']['std']:3.1f} | {paper}"
-        )
+        paper = _cells(p) if p else "-"
+        lines.append(f"  {label:<5} | {_cells(v)} | {_cells(d)} | {paper}")
     va, da = report["vision"]["average_pct"], report["direct"]["average_pct"]
     lines.append(
-        f"  average: through vision {va['mean']:.2f} ± {va['std']:.2f} %, direct "
-        f"{da['mean']:.2f} ± {da['std']:.2f} % (over {n_seeds} fold seeds; counts summed over "
-        f"them); the paper {report['paper']['average_pct']:.2f} %"
+        f"  average: through vision {va['mean']:.2f} ± {va['std']:.2f} %, fed directly "
+        f"{da['mean']:.2f} ± {da['std']:.2f} % (mean ± std over {len(report['seeds'])} fold "
+        f"seeds; counts summed over them); the paper {report['paper']['average_pct']:.2f} %"
     )
+    lines.append("  (Val: values, Cls: classified, Mis: missed, NoC: no classified, as Table 2)")
     return lines

@@ -11,6 +11,7 @@ import cv2
 import numpy as np
 import pytest
 
+from services.experiments_fig9 import place_like
 from services.experiments_metrics import (
     average_pct,
     curvature_change_per_m2,
@@ -110,6 +111,16 @@ def test_each_letter_takes_the_movement_that_covers_most_of_it():
     matched, split = match_windows([a, b, c], [(20, 80), (200, 260)])
     assert matched == [b, None]
     assert split == 1
+
+
+def test_the_template_is_placed_where_and_as_large_as_the_demonstration():
+    demonstrated = _circle(120)
+    frames = np.arange(120)
+    seen = Seen(demonstrated, frames / 30.0, frames)
+    # The template reads as the letter does, (u, v) = (-y, z), in its own units.
+    template = np.column_stack([-demonstrated[:, 1], demonstrated[:, 2]]) * 37.0 + 5.0
+    placed = place_like(template, seen)
+    np.testing.assert_allclose(placed, demonstrated, atol=1e-12)
 
 
 def _imitate(*args: str, timeout: float) -> subprocess.CompletedProcess[str]:
