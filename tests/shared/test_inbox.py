@@ -119,12 +119,15 @@ def test_a_malformed_sample_is_skipped_and_the_next_one_handled(client, new_clie
         service, "toy/raw", typed.append, message_type=Target, capacity=4, drops="newest"
     )
     offers = typed_sub.inbox.offer = Arrivals(typed_sub.inbox.offer)
+    # The two subscribers get each sample on their own; wait for both, not the typed one only.
+    raw_offers = sub.inbox.offer = Arrivals(sub.inbox.offer)
     publisher = client.declare_publisher("toy/raw")
     try:
         assert wait_for_match(publisher)
         publisher.put(b"not json")
         publisher.put(encode(Target(t=1.0, seq=1, pose=[0.0] * 6, confidence=1.0)))
         assert offers.wait(2, within_secs=10)
+        assert raw_offers.wait(2, within_secs=10)
         assert typed_sub.inbox.wait_idle(timeout_secs=10)
         assert sub.inbox.wait_idle(timeout_secs=10)
     finally:
