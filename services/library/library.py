@@ -5,14 +5,16 @@ means of every template at once; the nearest templates (one per label, best firs
 cluster scores of eq. 22-25 along their alignment path; the first whose scores pass eq. 26, whose
 distance is within ``max_distance`` and whose novelty score ``d^2 / (min(d_other, cap) * diagonal)``
 (d_other: the nearest other label's distance; diagonal: the share of diagonal steps in the
-alignment path) is within ``max_novelty_score`` gives the label. None passing: the movement is
-novel.
+alignment path) is within the label's calibrated threshold (services/library/calibration.py;
+``max_novelty_score`` until enough movements are learnt) gives the label. None passing: the
+movement is novel.
 
 Learning: a labelled movement updates the nearest template of its label when it lies within
 ``merge_distance`` (or the label already has ``max_templates_per_label`` templates), otherwise
 it starts a new template of that label, so a label gets several templates when its samples
 differ (different writers). An unlabelled movement is classified first; a novel one becomes a new
-label. Every learn is committed to SQLite before it returns.
+label. Before a movement is absorbed it is scored for the calibration. Every learn is
+committed to SQLite before it returns.
 
 All public methods are serialised by one lock, so a Library may be shared by threads.
 """
