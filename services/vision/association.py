@@ -65,7 +65,6 @@ def select_blob(
     *,
     cfg: TrackerConfig,
     others: Mapping[str, list[Blob]] | None = None,
-    known_hsv: Mapping[str, tuple[float, float, float]] | None = None,
 ) -> Choice | None:
     """Return the blob to associate with marker ``name`` and its confidence, or None.
 
@@ -74,18 +73,17 @@ def select_blob(
     poor one while a good one is elsewhere, it re-acquires: the best blob of the whole frame.
     A marker without a track takes the best blob near its parent (for the neck: the one with
     head and shoulder blobs around it, from ``others``). Blobs that break the body never count.
-    ``known_hsv`` (marker name -> its median colour as now seen) and the learnt areas judge a
-    blob's appearance.
+    The marker's appearance as seen confidently (``state.appearance``) judges every blob.
     """
-    hsv = (known_hsv or {}).get(name)
-    area_px = state.areas_px.get(name)
-    paint = _paint_value(state, name) if hsv is None else None
+    track = state.tracks.get(name)
+    known = state.appearance.get(name)
+    paint = _paint_value(state, name) if known is None or known.hsv is None else None
     scored = [
         (
             b,
             b.quality
             * body_consistency(state, name, (b.u_px, b.v_px), cfg=cfg)
-            * appearance_score(b, known_hsv=hsv, known_area_px=area_px, paint_value=paint),
+            * appearance_score(b, known=known, paint_value=paint),
         )
         for b in candidates
     ]
@@ -93,7 +91,6 @@ def select_blob(
     plausible = [(b, score) for b, score in scored if score >= _POOR]
     if not plausible:
         return None
-    track = state.tracks.get(name)
     ranked = rank(state, name, plausible, others=others or {})
     best = ranked[0]
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 
-from services.vision.appearance import learnt_area_px
+from services.vision.appearance import learnt
 from services.vision.association import (
     GOOD_SCORE,
     Choice,
@@ -64,7 +64,6 @@ def update_body(
     dt_secs: float,
     cfg: TrackerConfig,
     widen: Callable[[str], list[Blob] | None] | None = None,
-    known_hsv: Mapping[str, tuple[float, float, float]] | None = None,
 ) -> None:
     """Advance every marker track by one frame with this frame's blobs (in place).
 
@@ -76,17 +75,13 @@ def update_body(
         widen: marker name -> the whole frame's candidates when ``blobs`` held only those
             found at its track's prediction (``search.FrameBlobs``), else None; asked for when
             those give no choice of good confidence.
-        known_hsv: marker name -> its median (hue, saturation, value) as now seen
-            (``colour_drift.known_colours``): blobs far from it are not that marker.
     """
     state.seen.clear()
     for name in ORDER:
         track = state.tracks.get(name)
         if track is not None:
             predict(track, dt_secs, cfg)
-        choice = select_blob(
-            state, name, blobs.get(name, []), cfg=cfg, others=blobs, known_hsv=known_hsv
-        )
+        choice = select_blob(state, name, blobs.get(name, []), cfg=cfg, others=blobs)
         # Until its limb is learnt, a marker's blob is judged against every other of its
         # colour (``ranking.rivalled``), not only the one at its prediction.
         unlearnt = name in PARENT and name not in state.lengths_px
@@ -95,10 +90,13 @@ def update_body(
         ):
             wider = widen(name)
             if wider is not None:
-                choice = select_blob(state, name, wider, cfg=cfg, others=blobs, known_hsv=known_hsv)
+                choice = select_blob(state, name, wider, cfg=cfg, others=blobs)
         if choice is None:
             if track is not None:
                 record_miss(track, cfg)
+                if not track.active:
+                    # Lost for good: whatever is found next is judged afresh.
+                    state.appearance.pop(name, None)
             continue
         chosen = choice.blob
         state.seen[name] = chosen
@@ -118,7 +116,7 @@ def update_body(
             record_hit(track, chosen.area_px, cfg, confidence=choice.confidence)
         now = state.tracks[name]
         if now.status == "tracked" and now.confidence >= cfg.learn_min_confidence:
-            state.areas_px[name] = learnt_area_px(state.areas_px.get(name), chosen.area_px)
+            state.appearance[name] = learnt(state.appearance.get(name), chosen)
     if cfg.infer_occluded_elbow:
         _infer_elbow(state, cfg)
     _learn_lengths(state, cfg)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from services.vision.appearance import Appearance
 from services.vision.detect import Blob
 from services.vision.tracking import Track
 
@@ -19,8 +20,8 @@ class BodyState:
     tracks: dict[str, Track] = field(default_factory=dict)
     lengths_px: dict[str, float] = field(default_factory=dict)
     samples_px: dict[str, list[float]] = field(default_factory=dict)
-    # Marker name -> its area as seen confidently, pixels (``appearance.learnt_area_px``).
-    areas_px: dict[str, float] = field(default_factory=dict)
+    # Marker name -> its colour and area as seen confidently while its track lives.
+    appearance: dict[str, Appearance] = field(default_factory=dict)
     next_track_id: int = 0
     # Marker name -> the blob associated with it in the latest frame (none: not seen).
     seen: dict[str, Blob] = field(default_factory=dict)

@@ -75,18 +75,15 @@ def process_frame(
     if image is None:
         update_body(state.body, {}, dt_secs=dt, cfg=cfg.tracker)
         return empty_result(seq, t, size=size, reason=reason)
-    known = known_colours(state.drift, cfg.detector)
     blobs = FrameBlobs(
         image,
         state.detector,
         state.body,
         dt_secs=dt,
         radius_px=cfg.detector.near_search_px,
-        known_hsv=known,
+        known_hsv=known_colours(state.drift, cfg.detector),
     )
-    result = process_blobs(
-        blobs, state, cfg, stamp=(seq, t, dt), size=size, widen=blobs.widen, known_hsv=known
-    )
+    result = process_blobs(blobs, state, cfg, stamp=(seq, t, dt), size=size, widen=blobs.widen)
     moved = follow_light(state.drift, state.body, detector=state.detector, base=cfg.detector)
     if moved is not None:
         state.detector = moved
@@ -101,7 +98,6 @@ def process_blobs(
     stamp: tuple[int, float, float],
     size: tuple[int, int],
     widen: Callable[[str], list[Blob] | None] | None = None,
-    known_hsv: Mapping[str, tuple[float, float, float]] | None = None,
 ) -> FrameResult:
     """Everything after detection: tracks, body, demonstrator, target, objects (state in place).
 
@@ -112,10 +108,9 @@ def process_blobs(
         stamp: (seq, capture time in Unix seconds, seconds since the previous frame).
         size: (width, height) of the frame, pixels.
         widen: ``FrameBlobs.widen`` with ``FrameBlobs`` (see ``update_body``).
-        known_hsv: marker name -> its colour as now seen (``colour_drift.known_colours``).
     """
     seq, t, dt = stamp
-    update_body(state.body, blobs, dt_secs=dt, cfg=cfg.tracker, widen=widen, known_hsv=known_hsv)
+    update_body(state.body, blobs, dt_secs=dt, cfg=cfg.tracker, widen=widen)
     target, confidence = arm_target(state, cfg)
     return FrameResult(
         seq=seq,

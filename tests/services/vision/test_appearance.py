@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from services.vision.appearance import appearance_score
+from services.vision.appearance import Appearance, appearance_score
 from services.vision.body import BodyState, select_blob, update_body
 from services.vision.check import run_percept
 from services.vision.conditions import condition_config
@@ -16,6 +16,7 @@ from services.vision.render import render
 CFG = TrackerConfig()
 DT = 1.0 / 30.0
 ELBOW_HSV = (65.0, 195.0, 177.0)
+ELBOW = Appearance(hsv=ELBOW_HSV, area_px=205.0)
 BODY = {
     "neck": (300.0, 150.0),
     "head": (300.0, 98.0),
@@ -36,8 +37,8 @@ def blob(
 
 def test_the_marker_itself_scores_one() -> None:
     same = blob((0.0, 0.0), hsv=(66.0, 185.0, 170.0), area_px=190.0)
-    assert appearance_score(same, known_hsv=ELBOW_HSV, known_area_px=205.0) == 1.0
-    assert appearance_score(same, known_hsv=None, known_area_px=None) == 1.0
+    assert appearance_score(same, known=ELBOW) == 1.0
+    assert appearance_score(same, known=None) == 1.0
 
 
 @pytest.mark.parametrize(
@@ -55,16 +56,16 @@ def test_the_marker_itself_scores_one() -> None:
 )
 def test_a_region_unlike_the_marker_scores_too_low_to_be_taken(other: Blob, quality: float) -> None:
     # 0.3 is the score below which association never takes a blob.
-    score = quality * appearance_score(other, known_hsv=ELBOW_HSV, known_area_px=205.0)
+    score = quality * appearance_score(other, known=ELBOW)
     assert score < 0.3
-    assert quality * appearance_score(other, known_hsv=None, known_area_px=None) >= 0.5
+    assert quality * appearance_score(other, known=None) >= 0.5
 
 
 def test_a_dark_blob_of_a_marker_not_yet_known_scores_low_against_the_other_markers() -> None:
     dark = blob((0.0, 0.0), hsv=(55.0, 208.0, 94.0))
     bright = blob((0.0, 0.0), hsv=(65.0, 197.0, 186.0))
-    assert appearance_score(dark, known_hsv=None, known_area_px=None, paint_value=195.0) < 0.5
-    assert appearance_score(bright, known_hsv=None, known_area_px=None, paint_value=195.0) == 1.0
+    assert appearance_score(dark, known=None, paint_value=195.0) < 0.5
+    assert appearance_score(bright, known=None, paint_value=195.0) == 1.0
 
 
 def test_two_blobs_alike_before_the_limb_is_learnt_are_a_guess_not_a_sighting() -> None:
@@ -114,10 +115,13 @@ def test_the_elbow_does_not_start_confidently_on_a_green_box_beside_it(condition
     assert late and all(e[3] and e[1] < 1.0 for e in late)
 
 
-@pytest.mark.parametrize(("seed", "name"), [(71, "elbow"), (74, "wrist"), (61, "wrist")])
+@pytest.mark.parametrize(
+    ("seed", "name"), [(71, "elbow"), (74, "wrist"), (61, "wrist"), (30, "wrist")]
+)
 def test_a_hidden_marker_is_not_found_on_a_region_unlike_it(seed: int, name: str) -> None:
     # Seeds 71 and 74: the hidden elbow and wrist took a box region of their hue family 30 px
-    # off (shown in 5 and 6 frames, confidently wrong in 16); seed 61: the wrist once.
+    # off (shown in 5 and 6 frames, confidently wrong in 16); seed 61: the wrist once; seed
+    # 30: the wrist once, on a region 7 hue units off, half its area (with hue bands 4..12).
     results, truth = _clip("occlusion", seed, 96)
     visible = truth.visible[name]  # type: ignore[attr-defined]
     errors = _errors(results, truth, name)
@@ -129,3 +133,21 @@ def test_a_hidden_marker_is_not_found_on_a_region_unlike_it(seed: int, name: str
         1 for i in range(41, 96) if visible[i] >= 0.9 and all(e[0] != i for e in errors)
     )
     assert missed <= 1
+
+
+def test_a_marker_lost_for_good_is_found_again_even_if_its_colour_changed() -> None:
+    state = BodyState()
+    for _ in range(CFG.body_warmup_frames + 2):
+        update_body(state, {n: [blob(p)] for n, p in BODY.items()}, dt_secs=DT, cfg=CFG)
+    assert state.appearance["elbow"].hsv == pytest.approx(ELBOW_HSV)
+    # A light switched on: the elbow's hue moves 15 units at once. Refused while its track
+    # coasts (it could be a box beside the hidden marker), taken once the track is lost.
+    changed = {n: [blob(p)] for n, p in BODY.items()}
+    changed["elbow"] = [blob(BODY["elbow"], hsv=(80.0, 195.0, 177.0))]
+    measured = []
+    for _ in range(CFG.max_coast_frames + 4):
+        update_body(state, changed, dt_secs=DT, cfg=CFG)
+        measured.append(state.tracks["elbow"].measured)
+    assert measured[: CFG.max_coast_frames] == [False] * CFG.max_coast_frames
+    assert measured[-2:] == [True, True]
+    assert state.tracks["elbow"].status == "tracked"
