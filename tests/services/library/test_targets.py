@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import pytest
 
+from services.library.config import LibraryConfig, TemplateConfig
 from services.library.evaluate import evaluate
 
 
@@ -44,7 +45,13 @@ def test_dollar1_leave_one_writer_out(dollar):
 @pytest.mark.slow
 @pytest.mark.fetched
 def test_dollar1_open_set(dollar):
+    # The calibrated default trades detection for false rejects (README "Unseen populations"):
+    # 82.8 % detected at 0.72 % rejected here; the fixed threshold of before 94.2 % at 1.19 %.
     out = evaluate(dollar, "openset")
     assert out["left_out"] == ["caret", "left_sq_bracket", "question_mark", "rectangle"]
+    assert out["false_reject_rate"] <= 0.01
+    assert out["novel_detection_rate"] >= 0.80
+    fixed = LibraryConfig(templates=TemplateConfig(novelty_calibration="fixed"))
+    out = evaluate(dollar, "openset", cfg=fixed)
     assert out["novel_detection_rate"] >= 0.90
     assert out["false_reject_rate"] <= 0.05
