@@ -130,3 +130,17 @@ def test_one_template_per_label_gives_no_scores_and_keeps_the_fixed_threshold(ha
     train, _ = halves
     cfg = LibraryConfig(templates=replace(TemplateConfig(), max_templates_per_label=1))
     assert learnt(train, cfg).novelty_threshold("a")[1] == "fixed"
+
+
+def test_per_label_thresholds_where_a_label_has_enough_scores_pooled_elsewhere(halves):
+    train, _ = halves
+    cfg = LibraryConfig(
+        templates=TemplateConfig(novelty_calibration="label", novelty_false_reject=0.2)
+    )
+    few = [s for s in train if s.label != "e"] + [s for s in train if s.label == "e"][:6]
+    lib = learnt(few, cfg)
+    sources = {label: lib.novelty_threshold(label)[1] for label in "abcdeghs"}
+    assert sources["e"] == "pooled"  # at most one score: fewer than (1 - 0.2) / 0.2 = 4
+    assert "label" in sources.values()
+    own = [lib.novelty_threshold(lb)[0] for lb, src in sources.items() if src == "label"]
+    assert len(set(own)) > 1  # each label its own quantile
