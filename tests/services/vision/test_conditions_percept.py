@@ -3,8 +3,8 @@
 Goals per marker: median error < 1 px, visible markers missed <= 2 %, confidently wrong
 (> 5 px at confidence >= 0.5) <= 1 %, a hidden marker never reported visible. The default run
 checks one short clip per condition on a seed the detector was not tuned on; the slow sweep
-checks 120 frames on each of seeds 10-14, which the percept was tuned on (the figures on seeds
-never looked at are in services/vision/README.md, and not all of them meet the goals).
+checks 120 frames on each of seeds 10-14, which the percept was tuned on (the figures on the
+other looked-at seeds and on the held-out seeds 80-84 are in services/vision/README.md).
 """
 
 from __future__ import annotations
