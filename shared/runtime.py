@@ -60,6 +60,8 @@ class ServiceRuntime:
         workers: int = 4,
         backlog: int = 16,
         version: str = __version__,
+        namespace: str | None = None,
+        open_plain: Callable[[], zenoh.Session] | None = None,
     ) -> None:
         """Prepare the runtime; nothing is declared until :meth:`start`.
 
@@ -69,8 +71,16 @@ class ServiceRuntime:
             workers: threads that run handlers.
             backlog: queries waiting for a worker before new ones are answered ``busy``.
             version: reported by the health queryable.
+            namespace: the Zenoh namespace ``session`` was opened with (None: none).
+            open_plain: opens a session like ``session`` but without the namespace; needed
+                for ``exact`` queryables under a namespace (the runtime closes it).
         """
+        if namespace is not None and open_plain is None:
+            raise ValueError("a namespaced runtime needs open_plain for its exact queryables")
         self.session = session
+        self.namespace = namespace
+        self._open_plain = open_plain
+        self._plain: zenoh.Session | None = None
         self.service = service
         self.version = version
         self.counters = Counters()
@@ -121,8 +131,16 @@ class ServiceRuntime:
             data = b"" if payload is None else payload.to_bytes()
             return decode_request(data, request_type, allow_empty=allow_empty)
 
+        session, declared = self.session, key
+        if exact and self.namespace is not None:
+            # Zenoh strips the namespace from a query before the queryable sees it, wildcards
+            # and all (lab/*/robot/cmd/base arrives as robot/cmd/base), so a command key is
+            # declared in full on a session without the namespace, where a wildcard shows.
+            session, declared = self._plain_session(), f"{self.namespace}/{key}"
+            reply_key = declared
+
         def on_query(query: zenoh.Query) -> None:
-            if exact and str(query.key_expr) != key:
+            if exact and str(query.key_expr) != declared:
                 with query:
                     self._count(key, error=True)
                     message = f"ask {key} by its own key: a wildcard query does not command"
@@ -152,8 +170,14 @@ class ServiceRuntime:
                         encoding=zenoh.Encoding.APPLICATION_JSON,
                     )
 
-        self._declared.append(self.session.declare_queryable(key, on_query))
+        self._declared.append(session.declare_queryable(declared, on_query))
         self._keys.append(key)
+
+    def _plain_session(self) -> zenoh.Session:
+        if self._plain is None:
+            assert self._open_plain is not None  # checked in __init__ for a namespace
+            self._plain = self._open_plain()
+        return self._plain
 
     def extend_health(self, extend: Callable[[Health], Health]) -> None:
         """Answer ``health/<service>`` with ``extend(common)``: a Health with the service's fields.
@@ -207,6 +231,9 @@ class ServiceRuntime:
             declared.undeclare()
         self._declared.clear()
         self._pool.shutdown(wait=True, cancel_futures=True)
+        if self._plain is not None:
+            self._plain.close()
+            self._plain = None
 
     def _answer_and_release(
         self,

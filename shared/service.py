@@ -15,7 +15,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import KW_ONLY, dataclass, field
+from dataclasses import KW_ONLY, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Generic, TypeVar
 
@@ -56,7 +56,14 @@ def serve(
         workers: size of the query worker pool.
     """
     with open_session(zenoh_cfg) as session:
-        runtime = ServiceRuntime(session, service, workers=workers)
+        plain = replace(zenoh_cfg, namespace=None)
+        runtime = ServiceRuntime(
+            session,
+            service,
+            workers=workers,
+            namespace=zenoh_cfg.namespace,
+            open_plain=lambda: open_session(plain),
+        )
         cleanup = build(session, runtime)
         runtime.start()
         log.info("%s is up", service)

@@ -20,7 +20,7 @@ import zenoh
 from services.cli import main
 from shared import keys
 from shared.codec import encode
-from shared.messages import RobotState, Target
+from shared.messages import BaseCommand, RobotState, Target
 from shared.session import client_config, open_session
 from tests.fakes.up_stack import Stack, start_stack, stop_stack
 from tests.fakes.zenoh_client import ask, wait_for_match, wait_for_tokens
@@ -119,6 +119,17 @@ def test_two_namespaced_stacks_on_one_router_each_command_only_their_own_robot(
             buffers = ask(two, keys.health("schema"))["buffers"]
             target_inbox = next(b for b in buffers if b["name"] == keys.PERCEPT_TARGET)
             assert target_inbox["high_water"] == 0
+            # A wildcard over the namespace part commands no robot (Zenoh strips the namespace
+            # before a queryable sees the query, wildcard and all); a robot's own key does.
+            move = encode(BaseCommand(v_mps=0.1))
+            for wildcard in ("lab/*/robot/cmd/base", "*/pioneer1/robot/cmd/base"):
+                replies = list(plain.get(wildcard, payload=move, timeout=5))
+                assert replies and all(r.err is not None for r in replies), wildcard
+                assert all(b"by its own key" in r.err.payload.to_bytes() for r in replies)
+            ask(one, keys.ROBOT_CMD_STOP)
+            stopped = [r for r in plain.get(f"{first}/{keys.ROBOT_CMD_STOP}", timeout=5) if r.ok]
+            assert len(stopped) == 1
+            assert str(stopped[0].ok.key_expr) == f"{first}/{keys.ROBOT_CMD_STOP}"
         finally:
             publisher.undeclare()
             for subscriber in subscribers:
