@@ -225,7 +225,33 @@ def import_document(
         if not len(mean) == len(sums) == len(m2p) == len(m2a) >= 1:
             raise ValueError(f"template {item.label!r} has inconsistent clusters")
         out.append(Template(item.label, item.samples, mean, sums, m2p, m2a))
-    return out, {label: list(values) for label, values in doc.calibration.items()}
+    return out, _checked_calibration(doc.calibration, out)
+
+
+def _checked_calibration(
+    calibration: dict[str, list[float]], templates: list[Template]
+) -> dict[str, list[float]]:
+    """The document's calibration scores, if they can be the scores of its own templates.
+
+    The scores set the novelty thresholds of every label (pooled), so a document may bring only
+    scores of labels it brings templates of, never more than those templates' samples, and
+    none negative (a score is a ratio of distances): otherwise an import of no templates could
+    make every movement novel, or none, and add scores without bound.
+    """
+    samples: dict[str, int] = {}
+    for template in templates:
+        samples[template.label] = samples.get(template.label, 0) + template.samples
+    for label, scores in calibration.items():
+        if label not in samples:
+            raise ValueError(f"calibration scores of {label!r}, which has no template here")
+        if len(scores) > samples[label]:
+            raise ValueError(
+                f"{len(scores)} calibration scores of {label!r}, more than its "
+                f"{samples[label]} samples"
+            )
+        if any(score < 0 for score in scores):
+            raise ValueError(f"a negative calibration score of {label!r}")
+    return {label: list(values) for label, values in calibration.items()}
 
 
 _Pair = Annotated[list[Finite], msgspec.Meta(min_length=2, max_length=2)]

@@ -123,3 +123,30 @@ def test_thousands_of_templates_load_back_intact(tmp_path):
         assert np.array_equal(a.position_mean, b.position_mean)
         assert np.array_equal(a.position_m2, b.position_m2)
         assert np.array_equal(a.angle_sum, b.angle_sum)
+
+
+@pytest.mark.parametrize(
+    ("calibration", "needle"),
+    [
+        ({"phantom": [0.1] * 200}, "no template here"),
+        ({"a": [-1e9]}, "negative"),
+        ({"a": [0.1] * 50}, "more than its"),
+    ],
+)
+def test_an_import_cannot_bring_calibration_scores_its_templates_do_not_have(
+    letters5, calibration, needle
+):
+    lib = Library()
+    for s in letters5[:20]:
+        lib.learn(s.points, s.label)
+    labels = sorted({s.label for s in letters5[:20]})
+    before = [lib.novelty_threshold(label) for label in labels]
+    held = len(lib)
+    source = Library()
+    source.learn(letters5[0].points, "a")
+    doc = json.loads(source.export_json())
+    doc["calibration"] = calibration
+    with pytest.raises(ValueError, match=needle):
+        lib.import_json(json.dumps(doc))
+    assert [lib.novelty_threshold(label) for label in labels] == before
+    assert len(lib) == held
