@@ -113,20 +113,41 @@ def _origin(target: Target) -> tuple[float, float] | None:
 
 
 def _arm_sender(session: zenoh.Session) -> SendArm:
-    def send(joints_rad: tuple[float, ...], trace: ArmTrace | None) -> None:
-        payload = encode(ArmCommand(joints_rad=list(joints_rad), trace=trace))
+    # A robot service older than the trace refuses the field (requests refuse unknown fields):
+    # from its first refusal on it is sent untraced commands, rather than none at all.
+    traced = True
+
+    def ask(command: ArmCommand) -> zenoh.Reply | None:
         replies = list(
             session.get(
                 keys.ROBOT_CMD_ARM,
-                payload=payload,
+                payload=encode(command),
                 timeout=1.0,
                 congestion_control=zenoh.CongestionControl.BLOCK,
             )
         )
-        if not replies or replies[0].ok is None:
+        return replies[0] if replies else None
+
+    def send(joints_rad: tuple[float, ...], trace: ArmTrace | None) -> None:
+        nonlocal traced
+        joints = list(joints_rad)
+        reply = ask(ArmCommand(joints_rad=joints, trace=trace if traced else None))
+        if traced and trace is not None and reply is not None and _refuses_trace(reply):
+            traced = False
+            log.warning("the robot service does not take traced commands: sending them untraced")
+            reply = ask(ArmCommand(joints_rad=joints))
+        if reply is None or reply.ok is None:
             raise ConnectionError("robot/cmd/arm gave no reply")
 
     return send
+
+
+def _refuses_trace(reply: zenoh.Reply) -> bool:
+    """True for the ``bad_request`` of a robot service that does not know ``trace``."""
+    if reply.err is None:
+        return False
+    text = reply.err.payload.to_bytes()
+    return b"bad_request" in text and b"trace" in text
 
 
 def _view(rec: Any, description: Any) -> Callable[[Sequence[float], IkResult], None] | None:

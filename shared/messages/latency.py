@@ -9,7 +9,7 @@ it accepted it. All are Unix seconds, so machines that share them keep their clo
 
 from __future__ import annotations
 
-from shared.messages.common import Message, Request, UnixTime
+from shared.messages.common import Message, UnixTime
 
 #: The hops of one command, in order: (name, from stamp, to stamp) of :class:`ArmTrace`.
 ARM_HOPS = (
@@ -25,8 +25,12 @@ ARM_HOPS = (
 LINK_WAIT = "link_wait"
 
 
-class ArmTrace(Request):
-    """Where the target a ``robot/cmd/arm`` command came from was, and when."""
+class ArmTrace(Message):
+    """Where the target a ``robot/cmd/arm`` command came from was, and when.
+
+    A message, not a request: a robot service ignores stamps it does not know yet, so that a
+    newer schema's trace never makes it refuse the motion command that carries it.
+    """
 
     #: The frame's capture time (the target's ``t``).
     captured_t: UnixTime

@@ -85,8 +85,12 @@ class CameraFrame(Stamped):
     horizontal_fov_rad: Annotated[float, msgspec.Meta(gt=0.0, lt=3.14159)]
 
 
-class ArmCommand(Request):
-    """``robot/cmd/arm``: move the five arm joints."""
+class ArmCommand(Request, omit_defaults=True):
+    """``robot/cmd/arm``: move the five arm joints.
+
+    An untraced command is encoded without ``trace`` (not ``"trace": null``), so that a robot
+    service from before the trace, which refuses fields it does not know, still takes it.
+    """
 
     #: Target angles, radians, joints 1-5.
     joints_rad: ArmJoints
