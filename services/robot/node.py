@@ -128,7 +128,10 @@ def run(
         # Commands only by their own keys: `imitate query 'robot/**' '{...}'` moves nothing.
         runtime.add_queryable(keys.ROBOT_CMD_ARM, ArmCommand, gate.wrap(handlers.arm), exact=True)
         runtime.add_queryable(
-            keys.ROBOT_CMD_GRIPPER, GripperCommand, gate.wrap(handlers.gripper), exact=True
+            keys.ROBOT_CMD_GRIPPER,
+            GripperCommand,
+            gate.wrap(handlers.gripper, takes_charge=False),
+            exact=True,
         )
         runtime.add_queryable(
             keys.ROBOT_CMD_BASE, BaseCommand, gate.wrap(handlers.base), exact=True

@@ -11,9 +11,9 @@ after its lease (10 s by default) when the network goes quiet; the base command 
 (0.5 s) stops a moving base in that second case before. Commands are refused (``unreachable``)
 from the loss until a router is back, and none is queued meanwhile, so nothing asked before
 the loss is acted on after it: a command that was already running when the router went is
-followed by a second stop once it has finished, unless a command has been taken since the router
-came back (its sender, who can watch the robot again, is then in charge, and the second stop
-would cancel what it asked).
+followed by a second stop once it has finished, unless a base or arm command has succeeded since
+the router came back (its sender, who can watch the robot again, is then in charge, and the
+second stop would cancel what it asked).
 """
 
 from __future__ import annotations
@@ -52,8 +52,15 @@ class CommandGate:
         self._running: dict[int, int] = {}
         self._taken_in_era = False
 
-    def wrap(self, handler: Callable[[Req], Rep]) -> Callable[[Req], Rep]:
-        """``handler`` refused with ``unreachable`` while the router is gone."""
+    def wrap(
+        self, handler: Callable[[Req], Rep], *, takes_charge: bool = True
+    ) -> Callable[[Req], Rep]:
+        """``handler`` refused with ``unreachable`` while the router is gone.
+
+        ``takes_charge``: once it succeeded after the router came back, its sender is in charge
+        and no late stop follows (set for base and arm commands, not for the gripper, which a
+        stop does not touch).
+        """
 
         def gated(request: Req) -> Rep:
             with self._cond:
@@ -64,10 +71,14 @@ class CommandGate:
                         "send the command again once the router is back",
                     )
                 era = self._era
-                self._taken_in_era = True
                 self._running[era] = self._running.get(era, 0) + 1
             try:
-                return handler(request)
+                reply = handler(request)
+                if takes_charge:
+                    with self._cond:
+                        # Only a command taken since the router came back, not a late one.
+                        self._taken_in_era |= era == self._era
+                return reply
             finally:
                 with self._cond:
                     self._running[era] -= 1
@@ -93,7 +104,7 @@ class CommandGate:
             )
 
     def taken_since_loss(self) -> bool:
-        """True when a command has started since the router came back after its last loss."""
+        """True when a base or arm command succeeded since the router came back after a loss."""
         with self._cond:
             return self._taken_in_era
 

@@ -7,6 +7,7 @@ process, driving the simulator over TCP, whose state and command log are the tru
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -208,7 +209,25 @@ def test_a_command_running_when_the_router_goes_is_followed_by_a_second_stop():
         watch.close()
 
 
-def test_no_second_stop_cancels_a_command_taken_after_the_router_came_back(caplog):
+def _refused(_request: object) -> str:
+    raise RequestError("bad_request", "joint 1 is not a number")
+
+
+@pytest.mark.parametrize(
+    ("after", "takes_charge", "stops_wanted"),
+    [
+        # A base or arm command taken since the router came back: its sender is in charge.
+        (lambda _r: "new target", True, ["stop"]),
+        # A gripper command (a stop does not touch the gripper) or a refused one takes no
+        # charge: the late command from before the loss is stopped again.
+        (lambda _r: "gripper closed", False, ["stop", "stop"]),
+        (_refused, True, ["stop", "stop"]),
+    ],
+    ids=["arm", "gripper", "refused"],
+)
+def test_the_second_stop_spares_only_a_command_taken_after_the_router_came_back(
+    caplog, after, takes_charge, stops_wanted
+):
     info = FakeInfo()
     gate, stops, release, entered = CommandGate(), [], threading.Event(), threading.Event()
     stopped = threading.Condition()
@@ -237,7 +256,8 @@ def test_no_second_stop_cancels_a_command_taken_after_the_router_came_back(caplo
         # The router is back before the old command finished, and a commander sends a new one.
         info.routers = ["r2"]
         info.router_event(zenoh.SampleKind.PUT, "r2")
-        assert gate.wrap(lambda _r: "new target")(None) == "new target"
+        with contextlib.suppress(RequestError):
+            gate.wrap(after, takes_charge=takes_charge)(None)
         release.set()
         old.join(5)
 
@@ -245,7 +265,7 @@ def test_no_second_stop_cancels_a_command_taken_after_the_router_came_back(caplo
             return "finished after a newer one" in caplog.text or len(stops) > 1
 
         wait_until(decided, 5, "the watch's decision")
-        assert stops == ["stop"], "the second stop would have cancelled the new command"
+        assert stops == stops_wanted
     finally:
         release.set()
         watch.close()
