@@ -26,6 +26,7 @@ from typing import Any
 from services.registry import available_services, service_main
 from services.up_session import ReadyWatch, session_config
 from shared import keys, rerun_log
+from shared.cli import NAMESPACE_ENV
 from shared.security import SecurityFiles
 from shared.session import (
     DEFAULT_ROUTER,
@@ -158,6 +159,9 @@ def child_entry(name: str, argv: list[str]) -> None:
     # Ctrl-C reaches the supervisor only, which stops the services in order (no restart storm).
     os.setpgrp()
     die_with_parent()
+    # The namespace reaches a child in its argv when its parent has one; an inherited
+    # IMITATE_NAMESPACE would put the child in a namespace its parent's sessions are not in.
+    os.environ.pop(NAMESPACE_ENV, None)
     sys.exit(service_main(name)(argv))
 
 

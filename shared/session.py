@@ -69,6 +69,10 @@ class ZenohConfig:
                 raise ValueError(f"endpoint {endpoint!r} lacks a protocol, e.g. tcp/host:7447")
         if self.namespace is not None:
             check_namespace(self.namespace)
+            if self.credentials is not None:
+                # The access rules name the contract's plain keys: under a namespace none
+                # would match, and every key would be denied without a word why.
+                raise ValueError("--namespace does not work with --credentials (--secure) yet")
 
 
 def check_namespace(namespace: str) -> str:

@@ -8,6 +8,7 @@ them under the namespace.
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 from collections.abc import Iterator
@@ -17,8 +18,10 @@ import msgspec
 import pytest
 import zenoh
 
+from services import supervisor
 from services.cli import main
 from shared import keys
+from shared.cli import NAMESPACE_ENV
 from shared.codec import encode
 from shared.messages import BaseCommand, RobotState, Target
 from shared.session import client_config, open_session
@@ -149,3 +152,31 @@ def test_a_namespace_with_secure_is_refused_before_anything_starts(tmp_path, cap
     assert code == 2
     assert "--namespace does not work with --secure" in capsys.readouterr().err
     assert not (tmp_path / "security").exists()
+
+
+def test_a_namespace_with_a_login_is_refused_before_a_session_opens(tmp_path, capsys):
+    login = tmp_path / "robot.credentials"
+    login.write_text("robot:secret\n")
+    argv = ["serve", "robot", "--robot", "sim", "--namespace", "lab/pioneer1"]
+    assert main([*argv, "--credentials", str(login)]) == 2
+    assert "--namespace does not work with --credentials" in capsys.readouterr().err
+
+
+def test_a_spawned_service_takes_its_namespace_from_its_argv_not_from_the_environment(
+    monkeypatch,
+):
+    seen: dict[str, object] = {}
+
+    def fake_main(argv: list[str]) -> int:
+        seen["argv"], seen["env"] = argv, os.environ.get(NAMESPACE_ENV)
+        return 0
+
+    monkeypatch.setenv(NAMESPACE_ENV, "lab/pioneer2")
+    monkeypatch.setattr(supervisor, "service_main", lambda _name: fake_main)
+    monkeypatch.setattr(supervisor.os, "setpgrp", lambda: None)
+    monkeypatch.setattr(supervisor, "die_with_parent", lambda: None)
+    with pytest.raises(SystemExit) as exit_info:
+        supervisor.child_entry("robot", ["--robot", "sim"])
+    assert exit_info.value.code == 0
+    # The parent (imitate bench e2e, demo, faults, load) opened its sessions outside it.
+    assert seen == {"argv": ["--robot", "sim"], "env": None}
