@@ -2,14 +2,17 @@
 
 The thresholds are split-conformal, per label.
 
-Every labelled movement the library learns is first scored against the library as it stands
-before learning it: the novelty score its own label gives it (services.library.library's
-``novelty_score``), exactly what a classify of that movement would compute. Such a movement was
-unseen when scored, as a query is, so the scores of a label's learnt movements are a calibration
-set for that label: with n exchangeable scores and a target false-reject rate alpha
-(``novelty_false_reject``), accepting a new movement of the label when its score is at most the
-k-th smallest calibration score, k = ceil((n + 1)(1 - alpha)), rejects it with probability at
-most alpha (split-conformal prediction; per label, "Mondrian").
+Every movement the library learns under a label its caller gave (never one the library labelled
+itself) is first scored against the library as it stands before learning it: the novelty score
+(:func:`novelty_score`) its own label gives it with that label's nearest template left out, as if
+the movement's own variant had never been learnt. A classify would use the nearest template; the
+score uses the second nearest for the distance and diagonal share, and the rival distance from
+every template but the nearest of the label. Such a movement was unseen when scored, as a query
+is, so the scores of a label's learnt movements are a calibration set for that label: with n
+exchangeable scores and a target false-reject rate alpha (``novelty_false_reject``), accepting a
+new movement of the label when its score is at most the k-th smallest calibration score,
+k = ceil((n + 1)(1 - alpha)), rejects it with probability at most alpha (split-conformal
+prediction; per label, "Mondrian").
 
 That needs k <= n, i.e. n >= (1 - alpha) / alpha scores (99 at 1 %). A label with fewer uses
 the scores of all labels pooled; with fewer than that in the whole library, the fixed

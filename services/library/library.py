@@ -13,8 +13,9 @@ Learning: a labelled movement updates the nearest template of its label when it 
 ``merge_distance`` (or the label already has ``max_templates_per_label`` templates), otherwise
 it starts a new template of that label, so a label gets several templates when its samples
 differ (different writers). An unlabelled movement is classified first; a novel one becomes a new
-label. Before a movement is absorbed it is scored for the calibration. Every learn is
-committed to SQLite before it returns.
+label. Before a labelled movement is absorbed it is scored for the calibration; one the library
+labelled itself is not (its own accepted choice would feed back into the novelty threshold).
+Every learn is committed to SQLite before it returns.
 
 All public methods are serialised by one lock, so a Library may be shared by threads.
 """
@@ -124,10 +125,12 @@ class Library:
         feats = extract(np.asarray(points, dtype=np.float64), self.cfg.features)
         with self._lock:
             match = self._match(feats)
+            score = None  # a label the library chose is no calibration evidence
             if label is None:
                 label = self._classify(match).label or self._new_label()
+            else:
+                score = self._calibration_score(match, label)
             created = label not in self._labels
-            score = self._calibration_score(match, label)
             tpl, made = self._absorb(feats, label)
             if score is not None:
                 self._calibration.add(label, score)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import replace
 
@@ -144,3 +145,18 @@ def test_per_label_thresholds_where_a_label_has_enough_scores_pooled_elsewhere(h
     assert "label" in sources.values()
     own = [lib.novelty_threshold(lb)[0] for lb, src in sources.items() if src == "label"]
     assert len(set(own)) > 1  # each label its own quantile
+
+
+def test_only_the_labels_the_caller_gives_are_scored(halves):
+    train, test = halves
+    lib = learnt(train)
+    scores, threshold = lib.export_json(), lib.novelty_threshold("a")
+    chosen = [lib.learn(s.points).label for s in test]
+    assert set(chosen) & set("abcdeghs")  # the library labelled some as learnt labels
+    assert lib.export_json() != scores  # the templates did learn them
+    assert json.loads(lib.export_json())["calibration"] == json.loads(scores)["calibration"]
+    assert lib.novelty_threshold("a") == threshold
+    for s in test:
+        lib.learn(s.points, s.label)
+    grown = json.loads(lib.export_json())["calibration"]
+    assert sum(map(len, grown.values())) > sum(map(len, json.loads(scores)["calibration"].values()))
