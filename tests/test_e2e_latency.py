@@ -73,6 +73,25 @@ def test_the_log_sums_each_command_s_hops_and_keeps_only_its_window():
     assert (hops[LINK_WAIT].p50_ms, hops["schema_send"].max_ms) == pytest.approx((24.0, 6.0))
 
 
+def test_a_trace_that_cannot_be_the_command_s_is_skipped_not_kept():
+    log = ArmLatencyLog()
+    good = ArmTrace(
+        captured_t=100.0, published_t=100.004, received_t=100.005, solved_t=100.006, sent_t=100.03
+    )
+    assert log.record(good, robot_received_t=100.031, accepted_t=100.032)
+    # Stamps any client may send: a capture in the far future, a frame from long ago.
+    future = msgspec.structs.replace(good, captured_t=1e11)
+    stale = ArmTrace(captured_t=0.0, published_t=0.0, received_t=0.0, solved_t=0.0, sent_t=0.0)
+    assert not log.record(future, robot_received_t=100.031, accepted_t=100.032)
+    assert not log.record(stale, robot_received_t=100.031, accepted_t=100.032)
+    summary = log.summary()
+    assert summary is not None and (summary.commands, summary.skipped) == (1, 2)
+    assert summary.total.max_ms == pytest.approx(32.0)
+    # Clocks of two machines a few milliseconds apart: a slightly negative hop is kept.
+    skewed = msgspec.structs.replace(good, received_t=100.003)
+    assert log.record(skewed, robot_received_t=100.031, accepted_t=100.032)
+
+
 def test_the_report_names_the_largest_hop_and_checks_both_goals():
     def stats(ms: float) -> dict[str, float]:
         return {"p50_ms": ms, "p99_ms": ms, "max_ms": ms, "mean_ms": ms}

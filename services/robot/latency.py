@@ -17,6 +17,11 @@ from shared.messages.latency import ARM_HOPS, LINK_WAIT
 
 #: Commands kept: over 3 minutes of a full-rate arm link (21 commands a second).
 WINDOW_COMMANDS = 4096
+#: A hop may look this much negative when it crosses machines whose clocks differ (NTP keeps
+#: them within milliseconds); a trace with a hop further back is not a trace of this command.
+MAX_CLOCK_SKEW_SECS = 1.0
+#: A frame older than this when its command was accepted is not immediate imitation.
+MAX_TRACE_SECS = 10.0
 
 
 def quantile(sorted_values: Sequence[float], q: float) -> float:
@@ -66,12 +71,26 @@ class ArmLatencyLog:
         """Keep at most ``window`` commands, the oldest dropped first."""
         self._hops: deque[dict[str, float]] = deque(maxlen=window)
         self._lock = threading.Lock()
+        self.skipped = 0
 
-    def record(self, trace: ArmTrace, robot_received_t: float, accepted_t: float) -> None:
-        """One accepted command: its trace, when it reached the handler and when accepted."""
+    def record(self, trace: ArmTrace, robot_received_t: float, accepted_t: float) -> bool:
+        """One accepted command: its trace, when it reached the handler and when accepted.
+
+        A trace whose stamps cannot be this command's (a hop going back in time beyond clock
+        skew, or a frame older than :data:`MAX_TRACE_SECS`) is counted as skipped, not kept:
+        any client may send one, and it would distort the window's figures for thousands of
+        commands. Returns whether it was kept.
+        """
         hops = hop_secs(trace, robot_received_t, accepted_t)
+        plausible = min(hops.values()) >= -MAX_CLOCK_SKEW_SECS and (
+            0.0 <= accepted_t - trace.captured_t <= MAX_TRACE_SECS
+        )
         with self._lock:
-            self._hops.append(hops)
+            if plausible:
+                self._hops.append(hops)
+            else:
+                self.skipped += 1
+        return plausible
 
     def summary(self) -> ArmLatency | None:
         """The window's hops, total and total without the link wait; None before a command."""
@@ -82,6 +101,7 @@ class ArmLatencyLog:
         totals = [sum(row.values()) for row in rows]
         return ArmLatency(
             commands=len(rows),
+            skipped=self.skipped,
             hops={name: stats_ms([row[name] for row in rows]) for name, _, _ in ARM_HOPS},
             total=stats_ms(totals),
             without_link_wait=stats_ms(

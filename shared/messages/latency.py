@@ -67,3 +67,5 @@ class ArmLatency(Message):
     total: LatencyStats
     #: The same without the wait for the arm's link.
     without_link_wait: LatencyStats
+    #: Traces left out since the start because their stamps could not be the command's.
+    skipped: int = 0
