@@ -30,6 +30,7 @@ from typing import Any
 
 import msgspec
 
+from services.supervisor import die_with_parent
 from shared import keys
 from shared.messages import RobotHealth, RobotState
 from shared.session import client_config, open_session
@@ -93,6 +94,8 @@ def popen(argv: list[str]) -> subprocess.Popen[str]:
         stderr=subprocess.STDOUT,
         text=True,
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
+        # Gone with this helper even when the test's timeout kills it before its clean-up.
+        preexec_fn=die_with_parent,
     )
 
 
