@@ -7,7 +7,8 @@ distance is within ``max_distance`` and whose novelty score ``d^2 / (min(d_other
 (d_other: the nearest other label's distance; diagonal: the share of diagonal steps in the
 alignment path) is within the label's calibrated threshold (services/library/calibration.py;
 ``max_novelty_score`` until enough movements are learnt) gives the label. None passing: the
-movement is novel.
+movement is novel. The rule, and the calibration score of a learn, are in
+services/library/decision.py.
 
 Learning: a labelled movement updates the nearest template of its label when it lies within
 ``merge_distance`` (or the label already has ``max_templates_per_label`` templates), otherwise
@@ -25,15 +26,15 @@ from __future__ import annotations
 import dataclasses
 import re
 import threading
-from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from services.library import bank
 from services.library.bank import Match, TemplateBank
-from services.library.calibration import Calibration, novelty_score, rival_distances
+from services.library.calibration import Calibration, novelty_score
 from services.library.config import LibraryConfig
+from services.library.decision import calibration_score, classify_match
 from services.library.features import MovementFeatures, extract
 from services.library.results import (
     Candidate,
@@ -43,7 +44,7 @@ from services.library.results import (
     TemplatesResult,
 )
 from services.library.store import TemplateStore, import_document, templates_to_json
-from services.library.templates import ClusterScores, Template
+from services.library.templates import Template
 
 __all__ = [
     "Candidate",
@@ -129,7 +130,13 @@ class Library:
             if label is None:
                 label = self._classify(match).label or self._new_label()
             else:
-                score = self._calibration_score(match, label)
+                score = calibration_score(
+                    match,
+                    self._templates,
+                    self._label_list,
+                    label=label,
+                    cfg=self.cfg.templates,
+                )
             created = label not in self._labels
             tpl, made = self._absorb(feats, label)
             if score is not None:
@@ -200,43 +207,19 @@ class Library:
     def _match(self, feats: MovementFeatures) -> Match:
         # The match is float64-exact for the nearest template of each of the `candidates`
         # nearest labels (at least two: the rival's distance enters the novelty score) and keeps
-        # every other template behind those: all _classify reads. A rule that looks further
+        # every other template behind those: all classify_match reads. A rule that looks further
         # down the ranking must ask for more labels here.
         return self._bank.match(feats.features, labels=max(2, self.cfg.match.candidates))
 
     def _classify(self, match: Match) -> ClassifyResult:
-        tcfg = self.cfg.templates
-        dist = match.distances
-        order = np.argsort(dist, kind="stable").tolist()
-        labels = self._label_list
-        rival = rival_distances(dist, labels, order, cap=tcfg.rival_cap_distance)
-        nearest = labels[order[0]] if order else None
-        chosen = _nearest_per_label(labels, order, count=self.cfg.match.candidates)
-        candidates = []
-        for k, row in zip(chosen.tolist(), match.scores(chosen).tolist(), strict=True):
-            tpl = self._templates[k]
-            scores = ClusterScores(*row[:3])
-            d = float(dist[k])
-            novelty = novelty_score(d, rival[tpl.label != nearest], row[3])
-            ok = (
-                scores.accepted(tcfg)
-                and d <= tcfg.max_distance
-                and novelty <= self._calibration.threshold(tpl.label)
-            )
-            candidates.append(
-                Candidate(
-                    tpl.label,
-                    scores.dc,
-                    scores.act_cluster,
-                    scores.act_feature,
-                    d,
-                    ok,
-                    tpl.template_id,
-                    novelty,
-                )
-            )
-        label = next((c.label for c in candidates if c.accepted), None)
-        return ClassifyResult(label, label is None, candidates)
+        return classify_match(
+            match,
+            self._templates,
+            self._label_list,
+            calibration=self._calibration,
+            cfg=self.cfg.templates,
+            candidates=self.cfg.match.candidates,
+        )
 
     def novelty_threshold(self, label: str) -> tuple[float, str]:
         """The novelty score up to which ``label`` is accepted, and its source.
@@ -246,27 +229,6 @@ class Library:
         """
         with self._lock:
             return self._calibration.explain(label)
-
-    def _calibration_score(self, match: Match, label: str) -> float | None:
-        """The calibration score of a movement about to be learnt under ``label``, if any.
-
-        The novelty score ``label`` gives it with its nearest template of ``label`` left out
-        (services/library/calibration.py). None while ``label`` has fewer than
-        ``calibration_after_samples`` samples or one template only.
-        """
-        own = np.flatnonzero(self._bank.labels == label)
-        learnt = sum(self._templates[k].samples for k in own)
-        if len(own) < 2 or learnt < self.cfg.templates.calibration_after_samples:
-            return None
-        dist = match.distances.copy()
-        ranked = own[np.argsort(dist[own], kind="stable")]
-        dist[ranked[0]] = np.inf  # as if the movement's own variant had never been learnt
-        k = int(ranked[1])
-        order = np.argsort(dist, kind="stable").tolist()
-        labels = self._label_list
-        rival = rival_distances(dist, labels, order, cap=self.cfg.templates.rival_cap_distance)
-        diagonal = float(match.scores(np.array([k], dtype=np.intp))[0, 3])
-        return novelty_score(float(dist[k]), rival[label != labels[order[0]]], diagonal)
 
     def _absorb(self, feats: MovementFeatures, label: str) -> tuple[Template, bool]:
         """Update the nearest template of ``label`` or start one; returns it and whether new."""
@@ -290,27 +252,3 @@ class Library:
         pattern = re.compile(re.escape(prefix) + r"(\d+)$")
         numbers = [int(m.group(1)) for lb in self._labels if (m := pattern.match(lb))]
         return f"{prefix}{max(numbers, default=0) + 1}"
-
-
-def _nearest_per_label(
-    label_of: Sequence[str], order: Sequence[int], *, count: int
-) -> NDArray[np.intp]:
-    """The nearest template of each label, nearest first, at most ``count`` of them.
-
-    Args:
-        label_of: (K,) the templates' labels.
-        order: (K,) template indices nearest first.
-        count: most templates returned.
-
-    Returns:
-        (c,) template indices, c <= count.
-    """
-    seen: set[str] = set()
-    chosen = []
-    for k in order:
-        if label_of[k] not in seen:
-            seen.add(label_of[k])
-            chosen.append(k)
-            if len(chosen) == count:
-                break
-    return np.asarray(chosen, dtype=np.intp)

@@ -8,9 +8,10 @@ import pytest
 from services.library import _fast, _fast_align
 from services.library.bank import TemplateBank
 from services.library.config import FeatureConfig, LibraryConfig, MatchConfig, TemplateConfig
+from services.library.decision import nearest_per_label
 from services.library.evaluate import select
 from services.library.features import extract
-from services.library.library import Library, _nearest_per_label
+from services.library.library import Library
 from services.library.templates import Template
 
 needs_numba = pytest.mark.skipif(not _fast.AVAILABLE, reason="numba not installed")
@@ -37,8 +38,8 @@ def test_match_is_exact_for_every_label_it_reports(split, band):
         feats = extract(s.points, FeatureConfig()).features
         exact = bank.distances(feats)
         match = bank.match(feats, labels=5)
-        got = _nearest_per_label(bank.labels, np.argsort(match.distances, kind="stable"), count=5)
-        want = _nearest_per_label(bank.labels, np.argsort(exact, kind="stable"), count=5)
+        got = nearest_per_label(bank.labels, np.argsort(match.distances, kind="stable"), count=5)
+        want = nearest_per_label(bank.labels, np.argsort(exact, kind="stable"), count=5)
         assert got.tolist() == want.tolist()
         np.testing.assert_allclose(match.distances[got], exact[got], rtol=1e-12)
         # Any other template lies behind its label's nearest, or behind all five.
@@ -54,7 +55,7 @@ def test_match_scores_equal_the_template_scores(split):
     for s in test[:6]:
         feats = extract(s.points, FeatureConfig()).features
         match = bank.match(feats, labels=5)
-        chosen = _nearest_per_label(bank.labels, np.argsort(match.distances), count=5)
+        chosen = nearest_per_label(bank.labels, np.argsort(match.distances), count=5)
         np.testing.assert_allclose(match.scores(chosen), bank.scores(feats, chosen), atol=1e-12)
 
 
