@@ -68,7 +68,9 @@ def test_cross_learns_one_population_and_tests_another(people):
     )
     assert out["folds"] == "cross-population" and out["fold_count"] == 1
     assert out["queries"] == len(people) // 2  # every w2 sample, the left-out g's too
-    assert out["left_out"] == ["g"] and 0.0 <= out["novel_detection_rate"] <= 1.0
+    # The left-out g comes back novel (11 of 12 here), the known writer's letters do not.
+    assert out["left_out"] == ["g"] and out["novel_detection_rate"] >= 0.75
+    assert out["false_reject_rate"] <= 0.05
     assert out["closed_set_accuracy"] > 0.9 and 0.5 < out["auroc"] <= 1.0
     closed = evaluate(
         people,
