@@ -251,10 +251,13 @@ def run(topology: str) -> dict[str, Any]:
 
 
 def main() -> int:
-    """Write :func:`run`'s findings to ``argv[1]`` as JSON."""
-    target = Path(sys.argv[1])
+    """Write :func:`run`'s findings to ``argv[1]`` as JSON (``-``: print them)."""
     topology = sys.argv[2] if len(sys.argv) > 2 else "netns"
-    target.write_text(json.dumps(run(topology)))
+    findings = json.dumps(run(topology), indent=1)
+    if sys.argv[1] == "-":
+        print(findings)
+    else:
+        Path(sys.argv[1]).write_text(findings)
     return 0
 
 
