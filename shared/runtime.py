@@ -2,8 +2,8 @@
 
 A service declares typed handlers; the runtime decodes each request with the shared codec, runs
 the handler on a bounded pool (so one slow query does not block the others; a full pool answers
-``busy``), encodes the reply, and turns every failure into a ``reply_err``. It holds the
-liveliness token ``health/<service>`` and answers the ``health/<service>`` queryable.
+``busy``), encodes the reply, and turns every failure into a ``reply_err`` (shared/replies.py).
+It holds the liveliness token ``health/<service>`` and answers the ``health/<service>`` queryable.
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ from shared import __version__, keys
 from shared.codec import (
     BAD_REQUEST,
     BUSY,
-    INTERNAL,
     RequestError,
     check_size,
     decode,
@@ -33,6 +32,7 @@ from shared.codec import (
 )
 from shared.limits import MAX_REQUEST_BYTES
 from shared.messages.common import BufferStats, Empty, Health
+from shared.replies import Handler, Reader, answer, reply_error
 
 log = logging.getLogger(__name__)
 
@@ -118,7 +118,7 @@ class ServiceRuntime:
         ``robot/cmd/stop``), so that a bare ``get`` never becomes a command of defaults.
         ``exact`` refuses a query that reaches ``key`` through a wildcard (``robot/**``).
         """
-        call: Callable[[Any, str], Any] = (
+        call: Handler = (
             handler if with_key else (lambda request, _key: handler(request))  # type: ignore[assignment, call-arg]
         )
 
@@ -144,10 +144,7 @@ class ServiceRuntime:
                 with query:
                     self._count(key, error=True)
                     message = f"ask {key} by its own key: a wildcard query does not command"
-                    query.reply_err(
-                        RequestError(BAD_REQUEST, message).payload(),
-                        encoding=zenoh.Encoding.APPLICATION_JSON,
-                    )
+                    reply_error(query, BAD_REQUEST, message)
                 return
             if inline:
                 self._answer(query, read, call, reply_key=reply_key)
@@ -155,20 +152,14 @@ class ServiceRuntime:
             if not self._slots.acquire(blocking=False):
                 with query:
                     self._count(str(query.key_expr), error=True, busy=True)
-                    query.reply_err(
-                        RequestError(BUSY, f"{self.service} is busy, try again").payload(),
-                        encoding=zenoh.Encoding.APPLICATION_JSON,
-                    )
+                    reply_error(query, BUSY, f"{self.service} is busy, try again")
                 return
             try:
                 self._pool.submit(self._answer_and_release, query, read, call, reply_key=reply_key)
             except RuntimeError:  # the pool is shut down: the service is stopping
                 self._slots.release()
                 with query:
-                    query.reply_err(
-                        RequestError(BUSY, f"{self.service} is stopping").payload(),
-                        encoding=zenoh.Encoding.APPLICATION_JSON,
-                    )
+                    reply_error(query, BUSY, f"{self.service} is stopping")
 
         self._declared.append(session.declare_queryable(declared, on_query))
         self._keys.append(key)
@@ -236,54 +227,28 @@ class ServiceRuntime:
             self._plain = None
 
     def _answer_and_release(
-        self,
-        query: zenoh.Query,
-        read: Callable[[zenoh.ZBytes | None], Any],
-        handler: Callable[[Any, str], Any],
-        *,
-        reply_key: str | None,
+        self, query: zenoh.Query, read: Reader, handler: Handler, *, reply_key: str | None
     ) -> None:
         self._answer(query, read, handler, reply_key=reply_key, done=self._slots.release)
 
     def _answer(
         self,
         query: zenoh.Query,
-        read: Callable[[zenoh.ZBytes | None], Any],
-        handler: Callable[[Any, str], Any],
+        read: Reader,
+        handler: Handler,
         *,
         reply_key: str | None = None,
         done: Callable[[], None] | None = None,
     ) -> None:
-        key = str(query.key_expr)
-        with query:
-            try:
-                ok, body = True, self._run(query, read, handler)
-            except RequestError as exc:
-                ok, body = False, exc.payload()
-            finally:
-                # The worker is free once the answer exists, before the client can ask again.
-                if done is not None:
-                    done()
-            self._count(key, error=not ok)
-            if ok:
-                key_out = query.key_expr if reply_key is None else reply_key
-                query.reply(key_out, body, encoding=zenoh.Encoding.APPLICATION_JSON)
-            else:
-                query.reply_err(body, encoding=zenoh.Encoding.APPLICATION_JSON)
-
-    def _run(
-        self,
-        query: zenoh.Query,
-        read: Callable[[zenoh.ZBytes | None], Any],
-        handler: Callable[[Any, str], Any],
-    ) -> bytes:
-        try:
-            return encode(handler(read(query.payload), str(query.key_expr)))
-        except RequestError:
-            raise
-        except Exception as exc:  # nothing a client sends may stop the service
-            log.exception("%s: handler for %s failed", self.service, query.key_expr)
-            raise RequestError(INTERNAL, f"{type(exc).__name__}: {exc}") from exc
+        answer(
+            query,
+            read,
+            handler,
+            service=self.service,
+            count=lambda key, error: self._count(key, error=error),
+            reply_key=reply_key,
+            done=done,
+        )
 
     def _count(self, key: str, *, error: bool, busy: bool = False) -> None:
         with self._lock:
