@@ -5,7 +5,8 @@ service in its own process, the robot simulator) and then, as any Zenoh client c
 
 1. watches immediate imitation: vision's demo source renders a demonstrator writing a letter,
    the schema makes the simulated arm follow the hand (``percept/target`` -> ``robot/cmd/arm``);
-2. checks the body schema: FK -> IK -> FK round trips through ``schema/fk`` and ``schema/ik``;
+2. checks the body schema: FK -> IK -> FK round trips through ``schema/fk`` and ``schema/ik``
+   (``demo_schema``);
 3. teaches the library synthetic letters by several writers (``library/learn``), classifies the
    hand path it saw (``library/classify``) and performs the template's unique representation
    with the arm (deferred imitation: ``library/templates`` -> ``schema/path`` -> ``robot/cmd/arm``);
@@ -25,15 +26,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import msgspec
 import numpy as np
-import zenoh
 
 from services.demo_actions import actions_stage
 from services.demo_blueprint import send_blueprint
+from services.demo_client import Client, DemoError
 from services.demo_door import door_stage
 from services.demo_experiments import Videos, experiments_stage
 from services.demo_library import perform_on_arm, teach_letters
+from services.demo_schema import schema_stage
 from services.demo_stack import Stack, StackError, demo_stack
 from services.demo_watch import TargetWatch
 from services.experiments_watch import LIBRARY_ARGS
@@ -43,16 +44,11 @@ from services.schema.loader import load_description
 from services.schema.path import fit_path_to_workspace
 from services.vision.letters import LETTERS
 from shared import keys
-from shared.codec import decode_error, encode
 from shared.messages import RobotState
 from shared.session import open_session
 
 #: Demonstrations vision plays before it stops publishing (the arm is then free for the rest).
 LOOPS = 4
-
-
-class DemoError(RuntimeError):
-    """A stage of the demo could not run; the message says which and why."""
 
 
 @dataclass
@@ -100,26 +96,6 @@ class DemoSummary:
         """Record a stage that did not work."""
         self.failures.append(text)
         self.add(f"  FAILED: {text}")
-
-
-class Client:
-    """Typed JSON queries over one session."""
-
-    def __init__(self, session: zenoh.Session) -> None:
-        """Query through ``session``."""
-        self.session = session
-
-    def ask(self, key: str, request: Any = None, *, timeout_secs: float = 20.0) -> Any:
-        """Query ``key``; return the decoded reply, or raise DemoError on an error or none."""
-        payload = b"" if request is None else encode(request)
-        for reply in self.session.get(key, payload=payload, timeout=timeout_secs):
-            if reply.ok is not None:
-                return msgspec.json.decode(reply.ok.payload.to_bytes())
-            if reply.err is None:
-                continue
-            error = decode_error(reply.err.payload.to_bytes())
-            raise DemoError(f"{key}: {error.error}: {error.message}")
-        raise DemoError(f"{key}: no reply")
 
 
 #: What the demo says it will do, before it starts.
@@ -250,24 +226,8 @@ def _joint_travel_rad(states: list[RobotState]) -> float:
 
 def _schema(client: Client, cfg: DemoConfig, summary: DemoSummary) -> None:
     """FK -> IK -> FK round trips over Zenoh from random joint configurations."""
-    info = client.ask(keys.SCHEMA_INFO)
-    rng = np.random.default_rng(cfg.seed)
-    lower = np.array([j["lower_rad"] for j in info["joints"]])
-    upper = np.array([j["upper_rad"] for j in info["joints"]])
-    errors, reached, started = [], 0, time.perf_counter()
-    for _ in range(cfg.ik_trials):
-        q = rng.uniform(lower, upper)
-        pose = client.ask(keys.SCHEMA_FK, {"joints": q.tolist()})["pose"]
-        ik = client.ask(keys.SCHEMA_IK, {"target": pose[:3]})
-        back = client.ask(keys.SCHEMA_FK, {"joints": ik["joints"]})["pose"]
-        errors.append(math.dist(back[:3], pose[:3]))
-        reached += bool(ik["reached"]) and errors[-1] < 1e-3
-    ms = 1000 * (time.perf_counter() - started) / (3 * cfg.ik_trials)
-    summary.values["ik_success"] = reached / cfg.ik_trials
-    summary.add(f"  {info['name']}: {info['n_joints']} joints, reach {info['reach_m']:.3f} m")
-    summary.add(
-        f"  FK->IK->FK over Zenoh: {reached}/{cfg.ik_trials} reached, median error "
-        f"{1000 * float(np.median(errors)):.3f} mm, {ms:.2f} ms per query"
+    summary.values["ik_success"] = schema_stage(
+        client, summary.add, trials=cfg.ik_trials, seed=cfg.seed
     )
 
 

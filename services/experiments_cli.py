@@ -61,7 +61,7 @@ def _on_stack(
     body: Callable[[Any, Any, Callable[[str], None]], dict[str, Any]],
     lines: Callable[[dict[str, Any]], list[str]],
 ) -> int:
-    from services.demo import Client, DemoError  # the stack's start-up, kept off --help
+    from services.demo_client import Client, DemoError  # the stack's start-up, kept off --help
     from services.demo_stack import StackError, demo_stack
     from services.door_check import CheckError
     from services.experiments_watch import LIBRARY_ARGS
