@@ -1,22 +1,18 @@
 """Serve the simulated robot in real time behind a TCP port or a pty, speaking ARCOS bytes.
 
-One thread owns the `SimPioneer`, the socket/pty and the byte queues. It can throttle both
-directions to a byte rate (960 bytes/s models 9600 baud), delay every answer (a slow robot) and
-inject link faults (garbage, bad checksums, truncated packets, a drop mid-packet, a reset).
-Over TCP one client is served at a time; a new connection replaces the old one, like plugging
-a new cable into a robot whose session may still be open.
+One thread owns the `SimPioneer`, the socket/pty (`SimPort`, sim/port.py) and the byte queues.
+It can throttle both directions to a byte rate (960 bytes/s models 9600 baud), delay every
+answer (a slow robot) and inject link faults (garbage, bad checksums, truncated packets, a drop
+mid-packet, a reset). Over TCP one client is served at a time; a new connection replaces the old
+one, like plugging a new cable into a robot whose session may still be open.
 """
 
 from __future__ import annotations
 
-import contextlib
-import os
 import random
 import selectors
-import socket
 import threading
 import time
-import tty
 from collections import deque
 from collections.abc import Callable
 from typing import Literal
@@ -26,6 +22,7 @@ from services.robot.protocol.arcos import frame
 from services.robot.protocol.receiver import PacketReceiver
 from services.robot.sim.controller import SimPioneer
 from services.robot.sim.line import ByteLine, FaultInjector
+from services.robot.sim.port import SimPort
 from services.robot.sim.world import World
 
 DEFAULT_PORT = 8101
@@ -69,11 +66,8 @@ class SimulatorServer:
         self.bytes_in = 0
         self.bytes_out = 0
         self.connections = 0
-        self._client: socket.socket | None = None
-        self._listener: socket.socket | None = None
-        self._master = self._slave = -1
-        self.host, self.port = host, 0
-        self.url = self._open_tcp(host, port) if transport == "tcp" else self._open_pty()
+        self._port = SimPort(self._sel, transport, host=host, port=port)
+        self.url, self.host, self.port = self._port.url, self._port.host, self._port.port
 
     def _plug(self, cfg: SimConfig) -> None:
         """A robot at this port, powered up: its simulator, line model and link faults."""
@@ -84,21 +78,6 @@ class SimulatorServer:
         self._rx_line = ByteLine(cfg.byte_rate_limit)
         self._tx_line = ByteLine(cfg.byte_rate_limit)
         self.faults = FaultInjector(cfg.faults, random.Random(cfg.seed + 1))
-
-    def _open_tcp(self, host: str, port: int) -> str:
-        self._listener = socket.create_server((host, port))
-        self._listener.setblocking(False)
-        self._sel.register(self._listener, selectors.EVENT_READ, "accept")
-        self.host, self.port = self._listener.getsockname()[:2]
-        return f"socket://{self.host}:{self.port}"
-
-    def _open_pty(self) -> str:
-        self._master, self._slave = os.openpty()
-        # Raw mode: no echo, no line editing, bytes pass unchanged. The simulator keeps the
-        # slave open too, so the master never sees a hang-up between two clients.
-        tty.setraw(self._slave)
-        os.set_blocking(self._master, False)
-        return os.ttyname(self._slave)
 
     def now_secs(self) -> float:
         """Simulation time: seconds since the server was created."""
@@ -126,23 +105,14 @@ class SimulatorServer:
                     break
                 self._iterate()
         finally:
-            self._drop_client()
+            self._port.drop_client()
 
     def close(self) -> None:
         """Stop serving and release the port or pty."""
         self._stop.set()
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=2.0)
-        self._drop_client()
-        for sock in (self._listener,):
-            if sock is not None:
-                self._sel.unregister(sock)
-                sock.close()
-        self._listener = None
-        for fd in (self._master, self._slave):
-            if fd >= 0:
-                os.close(fd)
-        self._master = self._slave = -1
+        self._port.close()
         self._sel.close()
 
     def __enter__(self) -> SimulatorServer:
@@ -169,7 +139,7 @@ class SimulatorServer:
         # A TCP client sees the cable pulled; on a pty the new robot answers its next PULSE
         # with a SYNC echo, as a robot that was never opened does.
         if self.transport == "tcp":
-            self._drop_client()
+            self._port.drop_client()
 
     def inject_reset(self) -> None:
         """Reset the controller: send 0xFF and return to the SYNC wait state."""
@@ -186,7 +156,7 @@ class SimulatorServer:
 
     def _cut(self) -> None:
         if self.transport == "tcp":
-            self._drop_client()
+            self._port.drop_client()
         else:
             self._silence(self._silence_secs)
 
@@ -226,8 +196,8 @@ class SimulatorServer:
         return max(0.0, wake - now)
 
     def _set_interest(self) -> None:
-        fileobj = self._client if self.transport == "tcp" else self._master
-        if fileobj is None or (isinstance(fileobj, int) and fileobj < 0):
+        fileobj = self._port.data_end()
+        if fileobj is None:
             return
         throttled = self._rx_line.allowance(self.now_secs()) < 1
         want = 0 if throttled else selectors.EVENT_READ
@@ -241,38 +211,15 @@ class SimulatorServer:
             self._sel.unregister(fileobj)
 
     def _accept(self) -> None:
-        assert self._listener is not None
-        conn, _ = self._listener.accept()
-        self._drop_client()
-        conn.setblocking(False)
-        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        self._client = conn
+        self._port.accept()
         self.connections += 1
         self._rx.reset()
         self._pending_out = b""
 
-    def _drop_client(self) -> None:
-        if self._client is None:
-            return
-        with contextlib.suppress(KeyError, ValueError):
-            self._sel.unregister(self._client)
-        self._client.close()
-        self._client = None
-
     def _read(self, now: float, *, discard: bool) -> None:
         budget = int(max(1, min(self._rx_line.allowance(now), READ_CHUNK)))
-        try:
-            if self.transport == "tcp" and self._client is not None:
-                data = self._client.recv(budget)
-                if not data:
-                    self._drop_client()
-                    return
-            else:
-                data = os.read(self._master, budget)
-        except (BlockingIOError, InterruptedError):
-            return
-        except OSError:
-            self._drop_client()
+        data = self._port.read(budget)
+        if data is None:
             return
         self._rx_line.take(len(data), now, drained=len(data) < budget)
         self.bytes_in += len(data)
@@ -298,23 +245,10 @@ class SimulatorServer:
         n = int(min(len(self._pending_out), self._tx_line.allowance(now)))
         if n <= 0:
             return
-        sent = self._send(self._pending_out[:n])
+        sent = self._port.send(self._pending_out[:n])
         self.bytes_out += sent
         self._pending_out = self._pending_out[sent:]
         self._tx_line.take(sent, now, drained=not self._pending_out and not self._out)
         if not self._pending_out and self._drop_after_half:
             self._drop_after_half = False
             self._cut()
-
-    def _send(self, data: bytes) -> int:
-        try:
-            if self.transport == "tcp":
-                return self._client.send(data) if self._client is not None else len(data)
-            return os.write(self._master, data)
-        except (BlockingIOError, InterruptedError):
-            # A full pty buffer means nobody reads the line: drop, as on a wire. TCP waits.
-            return 0 if self.transport == "tcp" else len(data)
-        except OSError:
-            # Nobody is listening (no client, pty buffer full): the bytes are lost, as on a wire.
-            self._drop_client()
-            return len(data)
