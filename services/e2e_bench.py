@@ -15,7 +15,6 @@ session to a subscriber of another, both in this process), to set the transport 
 from __future__ import annotations
 
 import os
-import statistics
 import sys
 import tempfile
 import threading
@@ -27,10 +26,12 @@ from typing import Any
 import msgspec
 import zenoh
 
+from services.robot.latency import stats_ms
 from services.schema.stream import link_budget_secs
 from services.supervisor import Supervisor, UpConfig, free_endpoint
 from shared import keys
-from shared.codec import decode, encode
+from shared.codec import encode
+from shared.health import ask_health
 from shared.messages import ArmCommand, RobotHealth
 from shared.messages.latency import ARM_HOPS, LINK_WAIT
 from shared.session import client_config, open_session, router_config
@@ -179,7 +180,9 @@ def _watch(
         if not enough.wait(within_secs):
             raise RuntimeError(f"only {count} of {frames} frames came within {within_secs:.0f} s")
         while True:
-            health = _robot_health(client)
+            health = ask_health(client, "robot", RobotHealth)
+            if health is None:
+                raise RuntimeError("health/robot did not answer")
             done = 0 if health.arm_latency is None else health.arm_latency.commands
             if done >= commands:
                 return count, health
@@ -190,15 +193,11 @@ def _watch(
         subscriber.undeclare()
 
 
-def _robot_health(client: zenoh.Session) -> RobotHealth:
-    for reply in client.get(keys.health("robot"), timeout=5.0):
-        if reply.ok is not None:
-            return decode(reply.ok.payload.to_bytes(), RobotHealth)
-    raise RuntimeError("health/robot did not answer")
-
-
 def _raw_hop_ms(endpoint: str) -> dict[str, float]:
-    """Put -> subscriber of another client session through the router: p50, p99, max, ms."""
+    """Put -> subscriber of another client session through the router: p50, p99, max, ms.
+
+    The same figures as the hops' (``stats_ms``: quantiles linear between ranks).
+    """
     hops: list[float] = []
     done = threading.Event()
 
@@ -221,9 +220,9 @@ def _raw_hop_ms(endpoint: str) -> dict[str, float]:
             subscriber.undeclare()
     if not hops:
         return {}
-    ordered = sorted(hops)
+    stats = stats_ms(hops)  # as the robot reports the hops
     return {
-        "p50_ms": round(1e3 * statistics.median(ordered), 3),
-        "p99_ms": round(1e3 * ordered[min(len(ordered) - 1, int(0.99 * len(ordered)))], 3),
-        "max_ms": round(1e3 * ordered[-1], 3),
+        "p50_ms": round(stats.p50_ms, 3),
+        "p99_ms": round(stats.p99_ms, 3),
+        "max_ms": round(stats.max_ms, 3),
     }

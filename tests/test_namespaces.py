@@ -9,12 +9,10 @@ them under the namespace.
 from __future__ import annotations
 
 import os
-import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
-import msgspec
 import pytest
 import zenoh
 
@@ -23,8 +21,9 @@ from services.cli import main
 from shared import keys
 from shared.cli import NAMESPACE_ENV
 from shared.codec import encode
-from shared.messages import BaseCommand, RobotState, Target
+from shared.messages import BaseCommand, Target
 from shared.session import client_config, open_session
+from tests.fakes.robot_joints import JointsWatch
 from tests.fakes.up_stack import Stack, start_stack, stop_stack
 from tests.fakes.zenoh_client import ask, wait_for_match, wait_for_tokens
 
@@ -45,26 +44,6 @@ def stacks(router_endpoint: str, tmp_path: Path) -> Iterator[dict[str, Stack]]:
     finally:
         for stack in started.values():
             stop_stack(stack)
-
-
-class Joints:
-    """The latest ``robot/state`` joints of one namespace, and whether they left their start."""
-
-    def __init__(self) -> None:
-        self.start: list[float] | None = None
-        self.latest: list[float] | None = None
-        self.connected = threading.Event()
-        self.moved = threading.Event()
-
-    def on_sample(self, sample: zenoh.Sample) -> None:
-        state = msgspec.json.decode(sample.payload.to_bytes(), type=RobotState)
-        if not state.connected:
-            return
-        self.start = self.start or list(state.joints_rad)
-        self.latest = list(state.joints_rad)
-        self.connected.set()
-        if max(abs(a - b) for a, b in zip(self.latest, self.start, strict=True)) > MOVED_RAD:
-            self.moved.set()
 
 
 def _session(endpoint: str, namespace: str | None = None) -> zenoh.Session:
@@ -93,7 +72,7 @@ def test_two_namespaced_stacks_on_one_router_each_command_only_their_own_robot(
         )
         assert keys.health("robot") not in tokens
         assert ask(one, keys.health("robot"))["service"] == "robot"
-        joints = {ns: Joints() for ns in NAMESPACES}
+        joints = {ns: JointsWatch(moved_rad=MOVED_RAD) for ns in NAMESPACES}
         subscribers = [
             one.declare_subscriber(keys.ROBOT_STATE, joints[first].on_sample),
             two.declare_subscriber(keys.ROBOT_STATE, joints[second].on_sample),
@@ -115,9 +94,7 @@ def test_two_namespaced_stacks_on_one_router_each_command_only_their_own_robot(
             # The second robot saw no command: its joints are where they started.
             still = joints[second]
             assert still.start is not None and still.latest is not None
-            assert max(abs(a - b) for a, b in zip(still.latest, still.start, strict=True)) < (
-                MOVED_RAD
-            )
+            assert still.travel_rad() < MOVED_RAD
             # Only the first schema followed: the second's inbox never held a target.
             buffers = ask(two, keys.health("schema"))["buffers"]
             target_inbox = next(b for b in buffers if b["name"] == keys.PERCEPT_TARGET)

@@ -28,13 +28,13 @@ from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any
 
-import msgspec
-
 from services.supervisor import die_with_parent
 from shared import keys
-from shared.messages import RobotHealth, RobotState
+from shared.health import ask_health
+from shared.messages import RobotHealth
 from shared.session import client_config, open_session
 from shared.waits import wait_for_services
+from tests.fakes.robot_joints import JointsWatch
 
 REPO = Path(__file__).resolve().parents[2]
 WORKSTATION, LAPTOP = "10.77.0.1", "10.77.0.2"
@@ -178,39 +178,6 @@ def _laptop_on_loopback(endpoint: str) -> Generator[Laptop, None, None]:
                 router.wait(10)
 
 
-class Motion:
-    """Whether the robot's joints moved since :meth:`reset`, from ``robot/state``."""
-
-    def __init__(self) -> None:
-        self.moved = threading.Event()
-        self._since: list[float] | None = None
-        self._lock = threading.Lock()
-
-    def reset(self) -> None:
-        with self._lock:
-            self._since = None
-            self.moved.clear()
-
-    def on_sample(self, sample: Any) -> None:
-        state = msgspec.json.decode(sample.payload.to_bytes(), type=RobotState)
-        if not state.connected:
-            return
-        with self._lock:
-            if self._since is None:
-                self._since = list(state.joints_rad)
-            elif max(abs(a - b) for a, b in zip(state.joints_rad, self._since, strict=True)) > (
-                MOVED_RAD
-            ):
-                self.moved.set()
-
-
-def _robot_health(session: Any) -> RobotHealth | None:
-    for reply in session.get(keys.health("robot"), timeout=5.0):
-        if reply.ok is not None:
-            return msgspec.json.decode(reply.ok.payload.to_bytes(), type=RobotHealth)
-    return None
-
-
 def run(topology: str) -> dict[str, Any]:
     """Start both machines, watch the robot follow, cut the link, restore it; say what happened."""
     out: dict[str, Any] = {"topology": topology}
@@ -235,7 +202,7 @@ def run(topology: str) -> dict[str, Any]:
         out["services_seen"] = sorted(
             wait_for_services(session, ["robot", "schema", "vision"], within_secs=60)
         )
-        motion = Motion()
+        motion = JointsWatch(moved_rad=MOVED_RAD)
         stack.callback(session.declare_subscriber(keys.ROBOT_STATE, motion.on_sample).undeclare)
         out["followed_before"] = motion.moved.wait(60)
         cut(False)
@@ -244,7 +211,7 @@ def run(topology: str) -> dict[str, Any]:
         cut(True)
         out["back_secs"] = robot_lines.wait_for("router is back", 60)
         out["followed_after"] = motion.moved.wait(60)
-        health = _robot_health(session)
+        health = ask_health(session, "robot", RobotHealth)
         out["router_losses"] = None if health is None else health.router_losses
         out["robot_log"] = [line for line in robot_lines.seen if "router" in line.lower()]
     return out
