@@ -169,44 +169,71 @@ class FakeInfo:
         self.on_event(type("E", (), {"kind": kind, "transport": transport})())
 
 
-def test_a_command_running_when_the_router_goes_is_followed_by_a_second_stop():
-    info = FakeInfo()
-    gate, stops, release, entered = CommandGate(), [], threading.Event(), threading.Event()
-    stopped = threading.Condition()
+class GateRig:
+    """A gate and its watch on a fake session; one slow command that runs until released."""
 
-    def stop_robot() -> None:
-        with stopped:
-            stops.append("done" if release.is_set() else "running")
-            stopped.notify_all()
+    def __init__(self) -> None:
+        self.info = FakeInfo()
+        self.gate = CommandGate()
+        self.stops: list[str] = []
+        self.release, self.entered = threading.Event(), threading.Event()
+        self.stopped = threading.Condition()
+        session = type("S", (), {"info": self.info})()
+        self.watch = RouterWatch(session, self.gate, self._stop_robot)  # type: ignore[arg-type]
 
-    def slow_command(_request: object) -> str:
-        entered.set()
-        release.wait(5)
+    def _stop_robot(self) -> None:
+        with self.stopped:
+            self.stops.append("done" if self.release.is_set() else "running")
+            self.stopped.notify_all()
+
+    def slow_command(self, _request: object) -> str:
+        self.entered.set()
+        self.release.wait(5)
         return "sent"
 
-    watch = RouterWatch(type("S", (), {"info": info})(), gate, stop_robot)  # type: ignore[arg-type]
-    watch.start()
-    try:
-        command = threading.Thread(target=gate.wrap(slow_command), args=(None,))
+    def start_slow_command(self) -> threading.Thread:
+        command = threading.Thread(target=self.gate.wrap(self.slow_command), args=(None,))
         command.start()
-        assert entered.wait(5)
-        info.routers = []
-        info.router_event(zenoh.SampleKind.DELETE, "r1")
-        with stopped:
-            assert stopped.wait_for(lambda: stops == ["running"], 5)
-        with pytest.raises(RequestError, match="lost its Zenoh router"):
-            gate.wrap(slow_command)(None)
-        release.set()
-        command.join(5)
-        with stopped:
-            assert stopped.wait_for(lambda: stops == ["running", "done"], 5)
-        info.routers = ["r2"]
-        info.router_event(zenoh.SampleKind.PUT, "r2")
-        assert gate.wrap(lambda _r: "taken")(None) == "taken"
-        assert watch.losses == 1 and watch.last_outage_secs > 0
+        assert self.entered.wait(5)
+        return command
+
+    def router_lost(self) -> None:
+        self.info.routers = []
+        self.info.router_event(zenoh.SampleKind.DELETE, "r1")
+
+    def router_back(self) -> None:
+        self.info.routers = ["r2"]
+        self.info.router_event(zenoh.SampleKind.PUT, "r2")
+
+    def wait_stops(self, want: list[str]) -> None:
+        with self.stopped:
+            assert self.stopped.wait_for(lambda: self.stops == want, 5), self.stops
+
+
+@pytest.fixture
+def gate_rig() -> Iterator[GateRig]:
+    made = GateRig()
+    made.watch.start()
+    try:
+        yield made
     finally:
-        release.set()
-        watch.close()
+        made.release.set()
+        made.watch.close()
+
+
+def test_a_command_running_when_the_router_goes_is_followed_by_a_second_stop(gate_rig):
+    rig = gate_rig
+    command = rig.start_slow_command()
+    rig.router_lost()
+    rig.wait_stops(["running"])
+    with pytest.raises(RequestError, match="lost its Zenoh router"):
+        rig.gate.wrap(rig.slow_command)(None)
+    rig.release.set()
+    command.join(5)
+    rig.wait_stops(["running", "done"])
+    rig.router_back()
+    assert rig.gate.wrap(lambda _r: "taken")(None) == "taken"
+    assert rig.watch.losses == 1 and rig.watch.last_outage_secs > 0
 
 
 def _refused(_request: object) -> str:
@@ -217,55 +244,31 @@ def _refused(_request: object) -> str:
     ("after", "takes_charge", "stops_wanted"),
     [
         # A base or arm command taken since the router came back: its sender is in charge.
-        (lambda _r: "new target", True, ["stop"]),
+        (lambda _r: "new target", True, ["running"]),
         # A gripper command (a stop does not touch the gripper) or a refused one takes no
         # charge: the late command from before the loss is stopped again.
-        (lambda _r: "gripper closed", False, ["stop", "stop"]),
-        (_refused, True, ["stop", "stop"]),
+        (lambda _r: "gripper closed", False, ["running", "done"]),
+        (_refused, True, ["running", "done"]),
     ],
     ids=["arm", "gripper", "refused"],
 )
 def test_the_second_stop_spares_only_a_command_taken_after_the_router_came_back(
-    caplog, after, takes_charge, stops_wanted
+    gate_rig, caplog, after, takes_charge, stops_wanted
 ):
-    info = FakeInfo()
-    gate, stops, release, entered = CommandGate(), [], threading.Event(), threading.Event()
-    stopped = threading.Condition()
-
-    def stop_robot() -> None:
-        with stopped:
-            stops.append("stop")
-            stopped.notify_all()
-
-    def slow_command(_request: object) -> str:
-        entered.set()
-        release.wait(5)
-        return "sent"
-
-    watch = RouterWatch(type("S", (), {"info": info})(), gate, stop_robot)  # type: ignore[arg-type]
-    watch.start()
+    rig = gate_rig
     caplog.set_level("INFO", logger="services.robot.node_router")
-    try:
-        old = threading.Thread(target=gate.wrap(slow_command), args=(None,))
-        old.start()
-        assert entered.wait(5)
-        info.routers = []
-        info.router_event(zenoh.SampleKind.DELETE, "r1")
-        with stopped:
-            assert stopped.wait_for(lambda: stops == ["stop"], 5)
-        # The router is back before the old command finished, and a commander sends a new one.
-        info.routers = ["r2"]
-        info.router_event(zenoh.SampleKind.PUT, "r2")
-        with contextlib.suppress(RequestError):
-            gate.wrap(after, takes_charge=takes_charge)(None)
-        release.set()
-        old.join(5)
+    old = rig.start_slow_command()
+    rig.router_lost()
+    rig.wait_stops(["running"])
+    # The router is back before the old command finished, and a commander sends a new one.
+    rig.router_back()
+    with contextlib.suppress(RequestError):
+        rig.gate.wrap(after, takes_charge=takes_charge)(None)
+    rig.release.set()
+    old.join(5)
 
-        def decided() -> bool:
-            return "finished after a newer one" in caplog.text or len(stops) > 1
+    def decided() -> bool:
+        return "finished after a newer one" in caplog.text or len(rig.stops) > 1
 
-        wait_until(decided, 5, "the watch's decision")
-        assert stops == stops_wanted
-    finally:
-        release.set()
-        watch.close()
+    wait_until(decided, 5, "the watch's decision")
+    assert rig.stops == stops_wanted
