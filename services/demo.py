@@ -37,7 +37,6 @@ from services.demo_library import perform_on_arm, teach_letters
 from services.demo_schema import schema_stage
 from services.demo_stack import Stack, StackError, demo_stack
 from services.demo_watch import TargetWatch
-from services.experiments_watch import LIBRARY_ARGS
 from services.registry import available_services
 from services.schema.config import FitConfig
 from services.schema.loader import load_description
@@ -132,7 +131,6 @@ def run_demo(cfg: DemoConfig) -> DemoSummary:
             rerun=cfg.rerun,
             data_dir=cfg.data_dir,
             vision_args=vision_args,
-            library_args=LIBRARY_ARGS,
         ) as stack:
             send_blueprint(cfg.rerun)
             took = time.monotonic() - started

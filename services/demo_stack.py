@@ -48,12 +48,10 @@ def demo_stack(
     data_dir: Path | None,
     vision_args: list[str],
     vision: bool = True,
-    library_args: list[str] | None = None,
 ) -> Generator[Stack, None, None]:
     """Start the stack (see the module) inside the block; stop it at the end.
 
-    Without ``vision`` the stack has no vision service of its own (a caller runs one);
-    ``library_args`` are the library's extra flags.
+    Without ``vision`` the stack has no vision service of its own (a caller runs one).
     """
     endpoint = free_endpoint()
     zenoh_cfg = client_config([endpoint], timeout_secs=10)
@@ -67,7 +65,7 @@ def demo_stack(
             data_dir=data_dir or Path(scratch),
             log_level="WARNING",
             services=names,
-            extra_args={"vision": vision_args, "library": library_args or []},
+            extra_args={"vision": vision_args},
         )
         stop, ready = threading.Event(), threading.Event()
         stack = threading.Thread(

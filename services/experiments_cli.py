@@ -64,7 +64,6 @@ def _on_stack(
     from services.demo_client import Client, DemoError  # the stack's start-up, kept off --help
     from services.demo_stack import StackError, demo_stack
     from services.door_check import CheckError
-    from services.experiments_watch import LIBRARY_ARGS
     from shared.session import open_session
 
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(levelname)s %(message)s")
@@ -74,9 +73,7 @@ def _on_stack(
         print(text, file=out, flush=True)
 
     try:
-        with demo_stack(
-            rerun="off", data_dir=None, vision_args=[], vision=False, library_args=LIBRARY_ARGS
-        ) as stack:
+        with demo_stack(rerun="off", data_dir=None, vision_args=[], vision=False) as stack:
             say(f"stack up on {stack.endpoint}: {', '.join(stack.services)} (vision here)")
             with open_session(stack.zenoh_cfg) as session:
                 report = body(Client(session), stack.zenoh_cfg, say)

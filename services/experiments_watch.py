@@ -28,10 +28,6 @@ from shared import keys
 from shared.messages import LibraryEvent, RecallReply, RobotState, Target
 from shared.session import ZenohConfig
 
-#: The library's flags for the experiments: its default rest speed (0.02 m/s) is the percept's
-#: own jitter at rest on the rendered demonstrator (median 0.02 m/s at 30 fps), so it never saw
-#: a rest; 0.04 m/s cuts the letters (chosen on three demonstrations of render seed 0).
-LIBRARY_ARGS = ["--cfg", "segmentation.stop_speed_m_per_s:0.04"]
 #: Quiet after the video's last frame before the watch ends, seconds (no target came since).
 QUIET_SECS = 2.0
 

@@ -24,7 +24,9 @@ class SegmentationConfig:
     # Hand speed (m/s) above which a movement starts.
     start_speed_m_per_s: float = 0.05
     # Hand speed (m/s) below which the hand counts as resting (lower than start: hysteresis).
-    stop_speed_m_per_s: float = 0.02
+    # Above the percept's own jitter on a resting hand (median 0.02 m/s at 30 fps on the
+    # rendered demonstrator, where 0.02 never saw a rest and cut nothing); README, experiments.
+    stop_speed_m_per_s: float = 0.04
     # A rest at least this long ends the movement.
     pause_secs: float = 0.4
     # No sample for longer than this is a gap of the target stream (the pen lifted, the hand
