@@ -76,10 +76,14 @@ def test_learning_fills_the_calibration_and_moves_the_threshold(halves):
 
 def test_the_target_false_reject_rate_holds_on_movements_like_the_learnt_ones(halves):
     train, test = halves
-    for alpha in (0.05, 0.2):
+    rejected = {}
+    for alpha in (0.05, 0.5, 0.8):
         lib = learnt(train, LibraryConfig(templates=TemplateConfig(novelty_false_reject=alpha)))
-        rejected = np.mean([lib.classify(s.points).novel for s in test])
-        assert rejected <= alpha, (alpha, rejected)
+        rejected[alpha] = np.mean([lib.classify(s.points).novel for s in test])
+        assert rejected[alpha] <= alpha, (alpha, rejected)
+    # The target is what decides: a laxer one rejects more of the same known movements (0.0,
+    # 3 % and 9 % measured: leaving the nearest template out scores conservatively).
+    assert rejected[0.05] < rejected[0.8], rejected
 
 
 def test_the_calibration_is_kept_in_sqlite_and_in_exports(tmp_path, halves):
