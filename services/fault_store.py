@@ -38,6 +38,8 @@ from shared.session import client_config, open_session, router_config
 from shared.waits import wait_for_services
 
 Stored = Literal["library", "planner"]
+#: Longest wait for a run's first answered learn before its kill is timed anyway, seconds.
+FIRST_LEARN_WITHIN_SECS = 60.0
 
 
 @dataclass
@@ -57,6 +59,8 @@ class _Learns:
     acked: Counter[str] = field(default_factory=Counter)
     in_flight: str | None = None
     lock: threading.Lock = field(default_factory=threading.Lock)
+    # Set once a learn was answered: the kill's random moment is counted from there.
+    first: threading.Event = field(default_factory=threading.Event)
 
 
 def letters(count: int) -> list[tuple[str, list[list[float]]]]:
@@ -99,6 +103,7 @@ def _learn_until_killed(
             if answered == [True]:
                 learns.acked[what] += 1
                 learns.in_flight = None
+                learns.first.set()
 
 
 def _stored(service: Stored, folder: Path) -> Counter[str]:
@@ -152,7 +157,10 @@ def _check(service: Stored, before: Counter[str], after: Counter[str], *, learns
 def kill_inside_learns(
     service: Stored, folder: Path, *, runs: int, seed: int = 0, max_delay_secs: float = 1.5
 ) -> list[KillRun]:
-    """Kill ``service`` at random moments inside learns, ``runs`` times; check the store each."""
+    """Kill ``service`` at random moments inside learns, ``runs`` times; check the store each.
+
+    Each kill comes 0.05 s to ``max_delay_secs`` after the run's first answered learn.
+    """
     rng = random.Random(seed)
     endpoint = free_endpoint()
     folder.mkdir(parents=True, exist_ok=True)
@@ -177,6 +185,10 @@ def kill_inside_learns(
                 kwargs={"learns": learns, "dead": dead, "seed": seed + run},
             )
             worker.start()
+            # From the first answered learn on: the first ones can take seconds on a fresh
+            # machine (numba compiles the matching kernels), and a kill before any answer
+            # would test nothing.
+            learns.first.wait(FIRST_LEARN_WITHIN_SECS)
             delay = rng.uniform(0.05, max_delay_secs)
             time.sleep(delay)  # the random point of the kill is the experiment itself
             assert process.pid is not None
