@@ -2,13 +2,13 @@
 
 Table 2's columns are the paper's: Values (test movements of a class), Classified (given their
 own label), Missed (given another label), No classified (no label: novel, or no movement cut
-out of the percept at all), Percentage (Classified / Values). The rule is that of
-``imitate library eval``'s ``per_class``.
+out of the percept at all), Percentage (Classified / Values): the rows of
+``services.library.results.per_class_table``, as ``imitate library eval``'s ``per_class``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -22,21 +22,6 @@ PAPER_TABLE2: dict[str, tuple[int, int, int, int, float]] = {
 }
 #: The paper's average percentage over the five classes.
 PAPER_AVERAGE_PCT = 77.42
-
-COLUMNS = ("values", "classified", "missed", "unclassified")
-
-
-def table2(outcomes: Iterable[tuple[str, str | None]]) -> dict[str, dict[str, float]]:
-    """Per class the paper's columns, from (true label, given label or None) pairs."""
-    rows: dict[str, dict[str, float]] = {}
-    for truth, label in outcomes:
-        row = rows.setdefault(truth, dict.fromkeys(COLUMNS, 0))
-        row["values"] += 1
-        key = "unclassified" if label is None else "classified" if label == truth else "missed"
-        row[key] += 1
-    for row in rows.values():
-        row["percentage"] = 100.0 * row["classified"] / row["values"]
-    return dict(sorted(rows.items()))
 
 
 def average_pct(rows: dict[str, dict[str, float]]) -> float:

@@ -24,9 +24,9 @@ import numpy as np
 
 from services.demo_library import Asks
 from services.experiments_metrics import PAPER_AVERAGE_PCT, PAPER_TABLE2, average_pct, spread
-from services.experiments_metrics import table2 as table2_rows
 from services.experiments_video import Demonstration, Rendered, Timing, render_video
 from services.experiments_watch import Seen, watch_video
+from services.library.results import per_class_table
 from services.library.samples import Sample, folds, load_jsonl, select
 from shared import keys
 from shared.datasets import data_path
@@ -138,7 +138,7 @@ def run_table2(
         _, fold = folds(samples, seed=seed)
         for name, points in (("vision", seen), ("direct", direct)):
             outcomes = _fold_outcomes(client, points, labels=labels, fold=fold, empty=empty)
-            runs[name].append(table2_rows(outcomes))
+            runs[name].append(per_class_table(outcomes))
     _reset(client, empty)
     return {
         "data": "pbdlib_letters",

@@ -16,7 +16,6 @@ from services.experiments_metrics import (
     average_pct,
     curvature_change_per_m2,
     path_error_mm,
-    table2,
 )
 from services.experiments_video import (
     LEAD_FRAMES,
@@ -27,12 +26,13 @@ from services.experiments_video import (
     wrist_path,
 )
 from services.experiments_watch import Seen, match_windows
+from services.library.results import per_class_table
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 def test_table2_counts_the_papers_columns():
-    rows = table2([("A", "A"), ("A", "B"), ("A", None), ("A", "A"), ("B", "B")])
+    rows = per_class_table([("A", "A"), ("A", "B"), ("A", None), ("A", "A"), ("B", "B")])
     assert rows["A"] == {
         "values": 4,
         "classified": 2,

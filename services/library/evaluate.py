@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from services.library.config import LibraryConfig
 from services.library.library import ClassifyResult, Library
+from services.library.results import per_class_table
 from services.library.samples import Filter, Sample, cross_folds, folds, load_jsonl, select
 
 # Sample, load_jsonl, select and folds were defined here first; callers still import them here.
@@ -90,17 +91,7 @@ class _Tally:
     def per_class(
         self, rows: list[tuple[str, str | None, str | None, float, bool]]
     ) -> dict[str, dict[str, float]]:
-        table: dict[str, dict[str, float]] = {}
-        for truth, label, _, _, _ in rows:
-            row = table.setdefault(
-                truth, {"values": 0, "classified": 0, "missed": 0, "unclassified": 0}
-            )
-            row["values"] += 1
-            key = "unclassified" if label is None else "classified" if label == truth else "missed"
-            row[key] += 1
-        for row in table.values():
-            row["percentage"] = 100.0 * row["classified"] / row["values"]
-        return dict(sorted(table.items()))
+        return per_class_table((truth, label) for truth, label, _, _, _ in rows)
 
     def report(self) -> dict[str, Any]:
         known = [r for r in self.rows if r[4]]

@@ -1,11 +1,33 @@
 """Replies of the movement library (the fields of ``library/classify``, ``learn``, ``templates``).
 
-Re-exported by services/library/library.py, which builds them.
+Re-exported by services/library/library.py, which builds them. Also the per-class table of an
+evaluation (:func:`per_class_table`), light to import for commands that do not load the library.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+
+#: The counted columns of :func:`per_class_table` (the paper's Table 2 but its percentage).
+CLASS_COLUMNS = ("values", "classified", "missed", "unclassified")
+
+
+def per_class_table(outcomes: Iterable[tuple[str, str | None]]) -> dict[str, dict[str, float]]:
+    """Per true class: values, classified (own label), missed (another), unclassified (none).
+
+    ``outcomes`` are (true label, given label or None) pairs; each row also has ``percentage``
+    (100 x classified / values). Rows sorted by class.
+    """
+    rows: dict[str, dict[str, float]] = {}
+    for truth, label in outcomes:
+        row = rows.setdefault(truth, dict.fromkeys(CLASS_COLUMNS, 0))
+        row["values"] += 1
+        key = "unclassified" if label is None else "classified" if label == truth else "missed"
+        row[key] += 1
+    for row in rows.values():
+        row["percentage"] = 100.0 * row["classified"] / row["values"]
+    return dict(sorted(rows.items()))
 
 
 @dataclass(frozen=True)
