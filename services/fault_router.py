@@ -42,7 +42,7 @@ from services.robot.sim.launch import start_simulator
 from services.router import RouterProcess
 from services.supervisor import UpConfig, free_endpoint, run_up
 from shared import keys
-from shared.codec import decode
+from shared.health import ask_health
 from shared.messages import Health
 from shared.session import client_config, open_session
 from shared.waits import wait_for_services
@@ -259,9 +259,9 @@ def _pids(session: zenoh.Session, names: list[str]) -> dict[str, int]:
     """Each service's pid, from its health reply (missing when it does not answer)."""
     pids = {}
     for name in names:
-        for reply in session.get(keys.health(name), payload=b"{}", timeout=2.0):
-            if reply.ok is not None:
-                pids[name] = decode(reply.ok.payload.to_bytes(), Health).pid
+        health = ask_health(session, name, Health, timeout_secs=2.0)
+        if health is not None:
+            pids[name] = health.pid
     return pids
 
 
